@@ -87,6 +87,25 @@ def plan_figure(doc: dict[str, Any], *, current_field: CurrentField | None = Non
 
 
 # -- panels -------------------------------------------------------------------------------------
+def _land_lines(ax: Axes, land: Any) -> None:
+    """The land or seabed outline (solid) and the margin the plan keeps from it (dashed); lines,
+    not fills, because the outline of a seabed grid's free water is closed around the water."""
+    if not isinstance(land, dict):
+        return
+    label = str(land.get("label", "land"))
+    short = label.split(" (")[0]
+    for i, line in enumerate(land.get("edge_m") or []):
+        p = np.asarray(line, float)
+        if p.ndim == 2 and len(p) >= 2:
+            ax.plot(p[:, 0], p[:, 1], color="saddlebrown", lw=1.8, zorder=2, label=short if i == 0 else None)
+    for i, line in enumerate(land.get("margin_line_m") or []):
+        p = np.asarray(line, float)
+        if p.ndim == 2 and len(p) >= 2:
+            ax.plot(p[:, 0], p[:, 1], color="saddlebrown", ls="--", lw=0.9, zorder=2,
+                    label=f"margin {land.get('margin_m', 0):g} m" if i == 0 else None)
+
+
+
 def _title(doc: dict[str, Any], track: Any) -> str:
     e = doc.get("energy_J")
     total_J = e.get("total") if isinstance(e, dict) else None
@@ -150,6 +169,7 @@ def _path_panel(ax: Axes, doc: dict[str, Any], track: Any, field: CurrentField |
         ax.add_patch(Circle((cx, cy), r, facecolor="tab:red", alpha=0.25, edgecolor="tab:red", zorder=2))
     for poly in geo.keep_out_polygons:
         ax.add_patch(Polygon(poly, closed=True, facecolor="tab:red", alpha=0.25, edgecolor="tab:red", zorder=2))
+    _land_lines(ax, doc.get("land"))
     if geo.operating_area is not None:
         ax.add_patch(Polygon(geo.operating_area, closed=True, fill=False, edgecolor="0.4", linestyle="--",
                              label="operating area", zorder=2))

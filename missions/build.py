@@ -11,12 +11,13 @@ velocity track's reference) by its module in :mod:`missions.geometries`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from missions.document import Mission
 from missions.errors import MissionValidationError, format_value
+from missions.land import build_land
 from missions.parts import build_current, build_vehicle_model, grid_coverage_notes, mission_depth_m
 from missions.schema.endpoints import Origin
 from models.currents import GriddedCurrent
@@ -45,6 +46,23 @@ class BuiltMission:
         return self.mission.geometry
 
 
+def _check_legs_clear(legs: Any, land: Any) -> None:
+    """A survey's straight legs are fixed by its pattern, not optimised: one that comes closer to
+    land than the margin is refused naming the leg (its turns keep clear by the constraint)."""
+    pattern = getattr(legs, "pattern", None)
+    if pattern is None:
+        return
+    field = land.obstacle
+    bad = [i for i, (a, b) in enumerate(pattern.legs) if not field.segment_clear(a, b, land.margin_m)]
+    if bad:
+        a, b = pattern.legs[bad[0]]
+        raise MissionValidationError.single(
+            "survey.polygon_m", [list(map(float, a)), list(map(float, b))],
+            f"{len(bad)} of the survey's {len(pattern.legs)} legs come closer than the margin {land.margin_m:g} m "
+            f"to {field.label} (first: leg {bad[0]} from ({a[0]:.0f}, {a[1]:.0f}) to ({b[0]:.0f}, {b[1]:.0f}) m); "
+            "shrink the survey area away from the land")
+
+
 def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path | None = None) -> BuiltMission:
     """The OCP of a mission (validated); data files are read only from ``data_dir``.
 
@@ -58,6 +76,14 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
     g = mission.geometry
     gb = g.build(mission, model, current, notes)
     parts = gb.parts
+    land, land_notes = build_land(mission, current, data_dir=data_dir, mission_dir=mission_dir)
+    notes.extend(land_notes)
+    if land is not None:
+        if model.position_index is None:
+            raise MissionValidationError.single("limits.land", land.obstacle.label,
+                                                f"needs a vehicle with a position; {model.id} has none")
+        parts["constraints"] = replace(parts["constraints"], land=land)
+        _check_legs_clear(gb.extra, land)
     if isinstance(current, GriddedCurrent):
         notes.extend(grid_coverage_notes(current, parts))
     depth = mission_depth_m(mission)

@@ -23,6 +23,7 @@ from optimizer import mesh as meshes
 from optimizer.certificate import certify
 from optimizer.diagnosis import check_reachability, explain_failure, max_steady_speed
 from optimizer.guess import Guess, phase_duration_guesses, steady_state_fill, straight_line
+from optimizer.land import polyline_guess, water_path
 from optimizer.problem import OCP, Objective, Timing
 from optimizer.result import STATUS_MESSAGES, PlanResult, SolverStats
 from optimizer.transcription.collocation import (
@@ -157,8 +158,18 @@ class Planner:
                               trajectory=None, stats=SolverStats(method=opts.method,
                                                                  solve_time_s=time.perf_counter() - t_start),
                               diagnosis=[reach.message])
+        land = water_path(ocp)
+        if land is not None and land.path_m is None:
+            return PlanResult(status="infeasible", message=f"no feasible plan: {land.message}", objective=float("nan"),
+                              trajectory=None, stats=SolverStats(method=opts.method,
+                                                                 solve_time_s=time.perf_counter() - t_start),
+                              diagnosis=[land.message])
+        how = None
+        if land is not None and land.blocked and guess is None and warm is None and not ocp.waypoints:
+            guess = polyline_guess(ocp, land.path_m, steady=self.steady_table(ocp))  # type: ignore[arg-type]
+            how = f"a guess along the water path around the land ({land.message})"
         if opts.method == "collocation":
-            return self._collocation(ocp, opts, guess, warm, vmax)
+            return self._collocation(ocp, opts, guess, warm, vmax, how=how)
         if ocp.waypoints and opts.method != "collocation":
             raise ModelInputError("method", opts.method, "must be 'collocation' for missions with waypoints "
                                   "(the other methods are single-phase)")
@@ -181,7 +192,7 @@ class Planner:
 
     # -- collocation: the convergence ladder ------------------------------------------------
     def _collocation(self, ocp: OCP, opts: PlanOptions, guess: Guess | None, warm: PlanResult | None,
-                     vmax: float | None) -> PlanResult:
+                     vmax: float | None, how: str | None = None) -> PlanResult:
         """Solve by collocation; on a failed solve climb the convergence ladder (module docstring)."""
         t_wall = time.perf_counter()
         cs = opts.collocation
@@ -190,7 +201,7 @@ class Planner:
         if warm_raw is not None and cs.mesh is None and opts.refinement.enabled:
             mesh = warm_raw.mesh  # re-plan on the mesh the previous plan refined to
         if guess is not None:
-            g0, how = guess, "the caller's guess"
+            g0, how = guess, how or "the caller's guess"
         elif warm_raw is not None:
             g0, how = warm_raw.as_guess(), "a warm start from the previous plan"
         else:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -133,6 +133,24 @@ class OperatingArea:
             raise ModelInputError(f"{where}.margin_m", self.margin_m, "must be >= 0 m")
 
 
+@dataclass(frozen=True, eq=False)
+class LandKeepOut:
+    """Stay at least ``margin_m`` from an obstacle field (land, shallow seabed): its signed
+    distance (models/obstacles.py, a lower bound of the true distance) >= margin_m."""
+
+    obstacle: Any
+    """A models.obstacles.ObstacleField."""
+    margin_m: float = 0.0
+
+    def validate(self, where: str) -> None:
+        if not (np.isfinite(self.margin_m) and self.margin_m >= 0):
+            raise ModelInputError(f"{where}.margin_m", self.margin_m, "must be >= 0 m")
+
+    def key(self) -> tuple:
+        """What an NLP built with it depends on (the field is baked in as constants)."""
+        return (self.obstacle.digest(), float(self.margin_m))
+
+
 def validate_convex_ccw(vertices: Sequence[Sequence[float]], where: str) -> None:
     v = np.asarray(vertices, dtype=float)
     if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
@@ -175,6 +193,9 @@ class PathConstraints:
     min_turn_radius_m: float | None = None
     """Turns no tighter than this radius: |turn rate| R <= speed through the water (with a
     0.02 m/s floor, so the vehicle may still turn slowly from rest); vehicles with a heading."""
+    land: LandKeepOut | None = None
+    """Land and shallow seabed kept out with a margin (from the current file's masked cells
+    and/or a bathymetry grid)."""
 
     def validate(self, model: DynamicsModel) -> None:
         for name, (lo, hi) in self.control_bounds.items():
@@ -199,6 +220,11 @@ class PathConstraints:
             k.validate(f"limits.keep_out[{i}]")
         if self.operating_area is not None:
             self.operating_area.validate("limits.operating_area")
+        if self.land is not None:
+            if model.position_index is None:
+                raise ModelInputError("limits.land", self.land.obstacle.label,
+                                      f"needs a vehicle with a position; {model.id} has none")
+            self.land.validate("limits.land")
 
 
 @dataclass(frozen=True)

@@ -343,6 +343,18 @@ class Verifier:
                 if out > s.position_tolerance_m:
                     failures.append(f"bounds: the re-simulated path leaves the operating area (with its margin) by "
                                     f"{out:.3g} m")
+        if m.position_index is not None and c.land is not None:
+            ix, iy = m.position_index
+            pos = np.column_stack([X[:, ix] if ix is not None else np.zeros(len(X)),
+                                   X[:, iy] if iy is not None else np.zeros(len(X))])
+            dist = c.land.obstacle.distance_m(pos)
+            short = c.land.margin_m - dist  # > 0: closer to land than the margin
+            worst = float(np.max(short))
+            bad |= short > s.position_tolerance_m
+            viol["land_m"] = max(worst, 0.0)
+            if worst > s.position_tolerance_m:
+                failures.append(f"bounds: the re-simulated path comes within {float(np.min(dist)):.3g} m of "
+                                f"{c.land.obstacle.label}, inside the margin {c.land.margin_m:g} m")
         if goal_err is not None and goal_err > s.goal_tolerance_m:
             what = (f"position drift over {s.drift_window_s:g} s (summed interval defects)" if self.unstable
                     else "open-loop re-simulated distance from the planned path")

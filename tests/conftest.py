@@ -154,6 +154,7 @@ class FakeService:
         d = float(data["timing"]["duration_s"])
         reachable = (g["x_m"] ** 2 + g["y_m"] ** 2) ** 0.5 <= 0.5 * d
         doc = fake_document((g["x_m"], g["y_m"]), d, status="optimal" if reachable else "infeasible")
+        doc["origin"] = data.get("origin")
         return SimpleNamespace(document=doc, result=("result", id(planner)), ocp=None, goal=(g["x_m"], g["y_m"]),
                                duration_s=d)
 

@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from api.exports import (
-    GEOJSON_LOCAL_COORDINATES,
     GEOJSON_WGS84_COORDINATES,
     cumulative_energy_J,
     decimate_path,
+    formats,
     imc_follow_trajectory,
     qgc_plan,
     track_geojson,
@@ -136,15 +136,13 @@ def test_geojson_start_time_gives_per_point_iso_times(doc: dict[str, Any]) -> No
         track_geojson(doc)
 
 
-def test_geojson_without_origin_writes_local_metres_and_says_so(planned: tuple[Any, dict[str, Any]]) -> None:
+def test_geojson_without_origin_is_refused_naming_the_origin(planned: tuple[Any, dict[str, Any]]) -> None:
+    """GeoJSON positions are lon/lat: a plan in local metres only is never written as if they were."""
     doc = copy.deepcopy(planned[1])  # no origin, no depth
-    feat = track_geojson(doc)["features"][0]
-    coords = np.array(feat["geometry"]["coordinates"])
-    x, y = xy(doc)
-    assert coords.shape == (x.size, 2)  # no z when the depth is unknown
-    assert np.array_equal(coords[:, 0], x) and np.array_equal(coords[:, 1], y)
-    assert feat["properties"]["coordinates_are"] == GEOJSON_LOCAL_COORDINATES
-    assert "RFC 7946" in feat["properties"]["note"]
+    with pytest.raises(ModelInputError, match="WGS-84 longitude/latitude") as err:
+        track_geojson(doc)
+    assert err.value.field == "origin"
+    assert not formats()["geojson"].applies(doc) and formats()["csv"].applies(doc)
 
 
 def test_geojson_of_a_surge_only_track_lies_on_the_x_axis() -> None:
@@ -351,7 +349,8 @@ def test_bad_tracks_are_named() -> None:
 
 
 def test_start_time_without_zone_is_utc() -> None:
-    doc = synthetic([0.0, 1.0], [0.0, 0.0], [0.0, 90.0], mission={"start": {"time": "2025-01-01T00:00:00"}})
+    doc = synthetic([0.0, 1.0], [0.0, 0.0], [0.0, 90.0], mission={"start": {"time": "2025-01-01T00:00:00"}},
+                    origin=dict(ORIGIN))
     p = track_geojson(doc)["features"][0]["properties"]
     assert datetime.fromisoformat(p["coordTimes"][1]) == datetime(2025, 1, 1, tzinfo=UTC) + timedelta(seconds=90)
 

@@ -17,6 +17,7 @@ import pytest
 
 from api.http import Settings
 from api.http.store import INTERRUPTED
+from models.currents import lonlat_to_local_m
 from models.errors import ModelInputError
 from tests.conftest import SOURCE_TRANSIT, FakeService, real_service_ready, source_transit_mission
 
@@ -95,12 +96,19 @@ def test_trajectory_csv_and_geojson(make_client: Any, fake_service: FakeService)
     assert csv.status_code == 200 and csv.headers["content-type"].startswith("text/csv")
     lines = csv.text.strip().splitlines()
     assert lines[0].startswith("t_s") and len(lines) == 12
+    # without an origin there is no GeoJSON (its positions are lon/lat), and the 404 says why
+    assert_error(c.get(f"/v1/plans/{pid}/trajectory", params={"format": "geojson"}), 404, "not_found", "origin")
+    origin = {"lat_deg": 41.52, "lon_deg": -70.67}
+    pid = c.post("/v1/plans", json=mission(origin=origin)).json()["plan_id"]
     gj = c.get(f"/v1/plans/{pid}/trajectory", params={"format": "geojson"})
     assert gj.status_code == 200 and gj.headers["content-type"].startswith("application/geo+json")
     doc = gj.json()
     geoms = [f["geometry"] for f in doc["features"]] if doc["type"] == "FeatureCollection" else [doc["geometry"]]
     line = next(g for g in geoms if g["type"] == "LineString")
-    assert line["coordinates"][0][:2] == [0.0, 0.0] and line["coordinates"][-1][:2] == [60.0, 30.0]
+    assert line["coordinates"][0][:2] == [origin["lon_deg"], origin["lat_deg"]]
+    x, y = lonlat_to_local_m(*line["coordinates"][-1][:2], origin_lon_deg=origin["lon_deg"],
+                             origin_lat_deg=origin["lat_deg"])
+    assert (float(x), float(y)) == pytest.approx((60.0, 30.0), abs=1e-6)
     assert_error(c.get(f"/v1/plans/{pid}/trajectory", params={"format": "kml"}), 422, "invalid_request", "format")
     assert_error(c.get("/v1/plans/nope/trajectory"), 404, "not_found", "plan_id")
 

@@ -18,8 +18,9 @@ def test_library_mission_plans_through_the_cli(name, tmp_path):
     assert r.exit_code == 0, r.output
     doc = json.loads((tmp_path / "plan.json").read_text())
     assert doc["status"] in ("optimal", "acceptable"), doc["message"]
-    for f in ("trajectory.csv", "track.geojson", "plan.png"):
+    for f in ("trajectory.csv", "plan.png"):
         assert (tmp_path / f).stat().st_size > 0
+    assert (tmp_path / "track.geojson").is_file() == bool(doc.get("origin"))  # GeoJSON is lon/lat only
     tr = doc["trajectory"]
     # energy conservation in the document: cumulative energy ends at the reported total
     assert tr["energy_cumulative_J"][-1] == pytest.approx(doc["energy_J"]["total"], rel=1e-9)

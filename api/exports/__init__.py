@@ -32,7 +32,7 @@ from api.exports.common import (
     plan_track,
 )
 from api.exports.format import ExportFormat
-from api.exports.geojson import GEOJSON_LOCAL_COORDINATES, GEOJSON_WGS84_COORDINATES, track_geojson
+from api.exports.geojson import GEOJSON_WGS84_COORDINATES, track_geojson
 from api.exports.imc import IMC_FOLLOW_TRAJECTORY_ID, IMC_TRAJECTORY_POINT_ID, imc_follow_trajectory
 from api.exports.qgc import decimate_path, qgc_plan
 from api.exports.table import trajectory_csv
@@ -54,7 +54,6 @@ def formats() -> MappingProxyType[str, ExportFormat]:
 
 
 __all__ = [
-    "GEOJSON_LOCAL_COORDINATES",
     "GEOJSON_WGS84_COORDINATES",
     "IMC_FOLLOW_TRAJECTORY_ID",
     "IMC_TRAJECTORY_POINT_ID",

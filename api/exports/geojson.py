@@ -9,10 +9,10 @@ import numpy as np
 
 from api.exports.common import path_length_m, plan_origin, plan_properties, plan_start_time, plan_track, to_lonlat
 from api.exports.format import ExportFormat
+from models.errors import ModelInputError
 
-GEOJSON_LOCAL_COORDINATES = "local_m_east_north"
-"""``properties.coordinates_are`` when the plan has no origin (see :func:`track_geojson`)."""
 GEOJSON_WGS84_COORDINATES = "wgs84_lon_lat_deg"
+"""``properties.coordinates_are``: always WGS-84 longitude/latitude in degrees."""
 
 
 def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
@@ -24,12 +24,10 @@ def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
     Coordinates are written at full double precision (not RFC 7946's suggested 6
     decimals, ~0.1 m) so the track converts back to the plan to well under 1 mm.
 
-    Without an origin the track still exports, in local metres [x_east_m, y_north_m] and
-    ``properties.coordinates_are = "local_m_east_north"``. RFC 7946 allows no other CRS
-    (and dropped the 2008 "crs" member), so such a file is not conforming GeoJSON: a
-    viewer would draw it near lon/lat (0, 0). That deviation is chosen over refusing the
-    export because the local track is still what an operator wants to inspect, and the
-    property says plainly what the numbers are.
+    Without an origin there is no GeoJSON: RFC 7946 positions are WGS-84 longitude and
+    latitude only (the 2008 "crs" member is gone), and local metres written there would be
+    drawn by any GIS as if they were degrees (a plan near 60 E, 30 N). It raises
+    ModelInputError on ``origin``; the CSV export carries the local metres.
 
     With a known depth ``z_m`` each position gets a third element, z in metres (up
     positive, negative below the sea surface; RFC 7946 calls it altitude or elevation).
@@ -41,29 +39,25 @@ def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
     """
     track = plan_track(doc)
     origin = plan_origin(doc)
-    if origin is not None:
-        lon, lat = to_lonlat(track, origin)
-        cols = [lon, lat]
-        coordinates_are = GEOJSON_WGS84_COORDINATES
-    else:
-        cols = [track.x_east_m, track.y_north_m]
-        coordinates_are = GEOJSON_LOCAL_COORDINATES
+    if origin is None:
+        raise ModelInputError("origin", None, "is needed for GeoJSON, whose positions are WGS-84 longitude/latitude "
+                                              "(RFC 7946): give the mission an origin or lat/lon positions (the CSV "
+                                              "export has the local metres)")
+    lon, lat = to_lonlat(track, origin)
+    cols = [lon, lat]
     if track.z_m is not None:
         cols.append(np.full(track.t_s.size, track.z_m))
     coords = np.column_stack(cols).tolist()
     props: dict[str, Any] = {
         **plan_properties(doc),
-        "coordinates_are": coordinates_are,
+        "coordinates_are": GEOJSON_WGS84_COORDINATES,
         "frame": doc.get("frame"),
-        "origin": {"lat_deg": origin[0], "lon_deg": origin[1]} if origin is not None else None,
+        "origin": {"lat_deg": origin[0], "lon_deg": origin[1]},
         "z_m": track.z_m,
         "times_s": track.t_s.tolist(),
         "duration_s": float(track.t_s[-1] - track.t_s[0]),
         "length_m": path_length_m(track),
     }
-    if origin is None:
-        props["note"] = ("no geographic origin: coordinates are local metres [x east, y north] of the plan frame, "
-                         "not WGS-84 longitude/latitude (a deviation from RFC 7946)")
     start = plan_start_time(doc)
     if start is not None:
         props["start_time"] = start.isoformat()
@@ -85,4 +79,4 @@ def _render(doc: dict[str, Any], current_field: Any = None) -> dict[str, Any]:
     return track_geojson(doc)
 
 
-FORMAT = ExportFormat("geojson", "track.geojson", "application/geo+json", _render, order=20)
+FORMAT = ExportFormat("geojson", "track.geojson", "application/geo+json", _render, needs_origin=True, order=20)

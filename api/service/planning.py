@@ -117,7 +117,21 @@ def _document(result: PlanResult, ocp: OCP, mission: Any, built: Any, method: st
     if legs is not None:
         doc["survey_legs"] = _plain(legs.to_dict() if hasattr(legs, "to_dict") else legs)
     doc["notes"] = list(getattr(built, "notes", []) or [])
+    land = ocp.constraints.land
+    if land is not None:
+        doc["land"] = land_document(land)
     return doc
+
+
+def land_document(land: Any) -> dict[str, Any]:
+    """The plan's land keep-out as plain data: what it is, its margin, and its outlines
+    (the obstacle's edge and the margin line, local frame m) for plots, exports and viewers."""
+    field = land.obstacle
+    return {"label": field.label, "margin_m": float(land.margin_m), "cells": int(field.cells),
+            "raster_m": float(field.pixel_m),
+            "edge_m": [np.round(ln, 3).tolist() for ln in field.contours_m(0.0)],
+            "margin_line_m": [np.round(ln, 3).tolist() for ln in field.contours_m(float(land.margin_m))]
+            if land.margin_m > 0 else []}
 
 
 def _plain(v: Any) -> Any:

@@ -56,6 +56,39 @@ class OperatingAreaSpec(SchemaModel):
             distance_to_polygon_edge_m(p, self.polygon) >= self.margin_m - 1e-9
 
 
+class BathymetrySpec(SchemaModel):
+    """A seabed grid (GEBCO-style NetCDF: ``elevation`` m, positive up, on lat/lon) in the data
+    directory; where the seabed is shallower than the mission depth plus ``clearance_m`` the
+    cells are kept out like land (models/bathymetry.py)."""
+
+    path: str = Field(min_length=1, max_length=1024)
+    """Relative to the mission file's directory or to the data directory; never outside it."""
+    variable: str | None = Field(default=None, min_length=1, max_length=200)
+    """The seabed variable, when discovery by standard_name or name is not enough."""
+    clearance_m: float = Field(default=5.0, ge=0, le=1e4)
+    """Least water under the vehicle (m): seabed within depth + clearance is an obstacle."""
+
+    @field_validator("path")
+    @classmethod
+    def _path(cls, v: str) -> str:
+        if "\x00" in v:
+            raise_problems([("", v, "must not contain NUL characters")])
+        return v
+
+
+class LandSpec(SchemaModel):
+    """Land and shallow seabed as keep-out regions (docs/models.md §6.9).
+
+    Without this section the current file's land (the cells it has no data for, read as zero
+    current under ``fill_nan: zero``) is kept out with no margin. ``from_current: false`` plans
+    through them (stated in the plan's notes); ``bathymetry`` adds the seabed."""
+
+    from_current: bool = True
+    bathymetry: BathymetrySpec | None = None
+    margin_m: float = Field(default=0.0, ge=0, le=1e5)
+    """Least distance (m) between the plan and land or shallow seabed."""
+
+
 class LimitsSpec(SchemaModel):
     """Path limits; they tighten the model's own bounds, never loosen them."""
 
@@ -70,6 +103,7 @@ class LimitsSpec(SchemaModel):
     """Control bounds by control name: {I_net: [-1.0, 1.0]} (units of the control)."""
     keep_out: list[KeepOutSpec] = Field(default_factory=list)
     operating_area: OperatingAreaSpec | None = None
+    land: LandSpec | None = None
 
     @model_validator(mode="after")
     def _check(self) -> LimitsSpec:

@@ -181,6 +181,7 @@ class GriddedCurrent(CurrentField):
         *,
         parametric: bool = False,
         source: dict[str, Any] | None = None,
+        land_mask: Any | None = None,
     ) -> None:
         if not isinstance(parametric, bool):
             raise ModelInputError(f"{_FIELD}.parametric", parametric, "must be true or false")
@@ -204,6 +205,16 @@ class GriddedCurrent(CurrentField):
         for arr in comps:
             arr.setflags(write=False)
         self.source = dict(source) if source is not None else None
+        self.land_mask: np.ndarray | None = None
+        """Grid nodes [ix, iy] whose value the file did not have (land, masked or fill cells,
+        read as zero current under ``fill_nan: zero``); None when every node had data."""
+        if land_mask is not None:
+            lm = np.array(land_mask, dtype=bool)
+            if lm.shape != shape[:2]:
+                raise ModelInputError(f"{_FIELD}.land_mask", lm.shape, f"must have shape {shape[:2]} (x, y)")
+            if lm.any():
+                lm.setflags(write=False)
+                self.land_mask = lm
         self.degrees = (SPATIAL_DEGREE, SPATIAL_DEGREE) + (
             () if self.t_s is None else (min(SPATIAL_DEGREE, self.t_s.size - 1),))
         self._knots, coeffs = _fit(axes, np.stack(comps, axis=-1), self.degrees)
@@ -290,7 +301,8 @@ class GriddedCurrent(CurrentField):
     def with_values(self, east_m_s: Any, north_m_s: Any) -> GriddedCurrent:
         """The same grid with new values (a new forecast): its parameter_vector() has the
         same layout, so it can be passed to an NLP built for this field."""
-        return GriddedCurrent(self.x_m, self.y_m, east_m_s, north_m_s, self.t_s, parametric=self.parametric)
+        return GriddedCurrent(self.x_m, self.y_m, east_m_s, north_m_s, self.t_s, parametric=self.parametric,
+                              land_mask=self.land_mask)
 
     def spec(self) -> dict[str, Any]:
         if self.source is not None:
@@ -366,7 +378,7 @@ class GriddedCurrent(CurrentField):
         source: dict[str, Any] = {"kind": cls.kind, "path": str(path)}
         source.update({k: v for k, v in data["options"].items() if v is not None})
         return cls(data["x_m"], data["y_m"], data["east"], data["north"], data["t_s"],
-                   parametric=parametric, source=source)
+                   parametric=parametric, source=source, land_mask=data.get("land"))
 
 
 def _fit(axes: Sequence[tuple[str, np.ndarray]], values: np.ndarray,
@@ -527,6 +539,7 @@ def _roms_grid(ds: Any, path: Path, *, depth_m: float | None, time_reference: st
     axes = [("x", data["x_m"]), ("y", data["y_m"])] + ([("time", data["t_s"])] if data["t_s"] is not None else [])
     for name, grid in axes[:2]:
         _axis(name, grid, MIN_SPATIAL_POINTS, "a cubic B-spline")
+    data["land"] = _land_nodes([data["east"], data["north"]])
     for key, vn in (("east", "u"), ("north", "v")):
         c = data[key]
         bad = ~np.isfinite(c)
@@ -683,6 +696,7 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
         axes, comps, cropped = _crop_to_region(axes, comps, region_m)
         if cropped is not None:
             options["region_m"] = [list(r) for r in region_m]
+    land = _land_nodes(comps)
     for c, vn in zip(comps, (uname, vname), strict=True):
         bad = ~np.isfinite(c)
         if bad.any():
@@ -691,12 +705,21 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
             else:
                 raw_axes = list(zip(names, axes, strict=True))
                 raise ModelInputError(f"{_FIELD}.{vn}", _nan_report(vn, c, raw_axes),
-                                      "; set fill_nan: zero to treat them as land (zero current)")
+                                      "; set fill_nan: zero to treat them as land (zero current, kept out of the plan)")
     t_out = axes[2] if t_s is not None and axes[2].size > 1 else None
     if t_s is not None and t_out is None:  # a single time: a steady field
         comps = [c[..., 0] for c in comps]
     return {"x_m": axes[0], "y_m": axes[1], "t_s": t_out, "east": comps[0], "north": comps[1],
-            "options": options}
+            "options": options, "land": land}
+
+
+def _land_nodes(comps: Sequence[np.ndarray]) -> np.ndarray:
+    """Grid nodes [ix, iy] where either component is missing at any time (land or fill)."""
+    bad = np.zeros(comps[0].shape[:2], dtype=bool)
+    for c in comps:
+        nan = ~np.isfinite(c)
+        bad |= nan.reshape(nan.shape[0], nan.shape[1], -1).any(axis=2)
+    return bad
 
 
 # -- writing -----------------------------------------------------------------------------

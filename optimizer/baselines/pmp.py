@@ -215,6 +215,9 @@ def require_no_path_constraints(ocp: OCP, method: str) -> None:
     if c.keep_out:
         raise ModelInputError("limits.keep_out", len(c.keep_out),
                               f"cannot be imposed by the {method}; remove it or use collocation")
+    if c.land is not None:
+        raise ModelInputError("limits.land", c.land.obstacle.label,
+                              f"cannot be imposed by the {method}; use collocation or shooting")
 
 
 # -- the closed-form control ---------------------------------------------------------------

@@ -35,6 +35,9 @@ from optimizer.result import IPOPT_STATUS, PlanResult, SolverStats
 
 Scheme = Literal["radau", "legendre"]
 TURN_SPEED_FLOOR_M_S = 0.02
+LAND_SPLINE_PAD = 0.05
+"""Extra land clearance, in pixels of the obstacle raster, for the spline's excess over the
+bilinear distance that verification checks (measured at most 0.033 pixel)."""
 """The turn-radius constraint allows |turn rate| R up to sqrt(v^2 + floor^2): turning slowly from rest."""
 
 
@@ -143,6 +146,7 @@ def structure_key(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ..
         "collocation", model_key(ocp.model), field_key(ocp.current), mesh, s.scheme, s.degree, track,
         c.max_power_W is not None, c.max_speed_m_s is not None, c.min_turn_radius_m is not None,
         sum(isinstance(k, KeepOutCircle) for k in c.keep_out), polys, area, eff,
+        c.land.key() if c.land is not None else None,
         s.polygon_smoothing_m, s.tol, s.acceptable_tol, s.max_iter, s.max_wall_time_s, s.print_level,
         s.linear_solver, s.mu_strategy, s.mu_init, s.warm_mu_init, s.ipopt_extra,
     )
@@ -211,7 +215,7 @@ class BuiltCollocation:
         L.defect_rows = [[k * ng_k + r for r in rows["defect"]] for k in range(K)]
         L.continuity_rows = [k * ng_k + rows["continuity"][0] for k in range(K)]
         L.path_rows = {name: [k * ng_k + r for k in range(K) for r in rows[name]]
-                       for name in ("power", "speed", "circle", "polygon", "area", "turn", "control_ends")}
+                       for name in ("power", "speed", "circle", "polygon", "area", "land", "turn", "control_ends")}
         n_w = nx + K * nb + NP
         L.t_index = nx + K * nb
         self._running = []
@@ -507,7 +511,8 @@ class BuiltCollocation:
             ub.extend([hi] * n)
             return row
 
-        rows: dict[str, list[int]] = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "turn": [],
+        rows: dict[str, list[int]] = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [],
+                                      "turn": [],
                                       "control_ends": [], "defect": [], "continuity": []}
         Lr = _Rows(rows)
         Xs = [z[j * nx:(j + 1) * nx] for j in range(d + 1)]
@@ -649,6 +654,12 @@ class BuiltCollocation:
         if a_n is not None:
             margin = ocp.constraints.operating_area.margin_m
             L.path_rows["area"].append(add_g(ca.mtimes(ca.DM(a_n), pos) - ca.DM(a_b), -ca.inf, -margin))
+        land = ocp.constraints.land
+        if land is not None:
+            # signed distance >= margin, plus the spline's measured excess over the bilinear field
+            # that verification checks (docs/models.md §6.9: at most 0.033 pixel; 0.05 kept)
+            d = land.obstacle.casadi_function()(pos)
+            L.path_rows["land"].append(add_g(d, land.margin_m + LAND_SPLINE_PAD * land.obstacle.pixel_m, ca.inf))
 
     # -- evaluation helpers ----------------------------------------------------------------
     def _build_eval_functions(self, ocp: OCP, fn: Any, eff_mask: np.ndarray) -> None:
@@ -991,7 +1002,7 @@ def _build_loop(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ...]
     J = 0
     lbg: list[float] = []
     ubg: list[float] = []
-    L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "turn": [],
+    L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [], "turn": [],
                    "control_ends": []}
 
     def add_g(expr: Any, lo: float, hi: float) -> int:

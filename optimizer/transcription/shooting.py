@@ -106,7 +106,7 @@ class BuiltShooting(BuiltCollocation):
         g, lbg, ubg = [], [], []
         J = 0
         self._lbg, self._ubg = lbg, ubg
-        L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "turn": [],
+        L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [], "turn": [],
                        "control_ends": []}
         self.cont_rows = []
         n_g = 0
@@ -192,7 +192,8 @@ def solve_shooting(planner: Any, ocp: OCP, opts: Any, guess: Guess | None, warm:
     mesh = meshes.graded(opts.shooting_intervals)
     key = ("shooting", model_key(m), mesh, opts.shooting_substeps, ocp.timing.guess_s(), field_key(ocp.current),
            ocp.constraints.max_power_W is not None, ocp.constraints.max_speed_m_s is not None,
-           len(ocp.constraints.keep_out), ocp.constraints.operating_area is not None)
+           len(ocp.constraints.keep_out), ocp.constraints.operating_area is not None,
+           ocp.constraints.land.key() if ocp.constraints.land is not None else None)
     built, reused = planner._get_built(
         key, lambda: BuiltShooting(ocp, mesh, opts.shooting_substeps, opts.collocation))
     g = guess or straight_line(ocp)
