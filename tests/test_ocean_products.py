@@ -157,3 +157,26 @@ def test_a_lat_lon_mission_plans_and_every_export_carries_the_same_positions() -
         bad = copy.deepcopy(m)
         bad["start"]["x_m"] = 1.0
         parse_mission(bad)
+
+
+def test_the_mission_schema_offers_lat_lon_for_every_point() -> None:
+    """The published JSON Schema (and so OpenAPI) accepts a point as x_m/y_m or lat_deg/lon_deg,
+    not both, as the converter does (missions/geo_positions.py)."""
+    jsonschema_rs = pytest.importorskip("jsonschema_rs")  # installed with schemathesis (dev)
+
+    from api.service import mission_json_schema
+
+    schema = mission_json_schema(ref_template="#/$defs/{model}")
+    v = jsonschema_rs.validator_for(schema)
+    m = copy.deepcopy(SOURCE_TRANSIT)
+    assert v.is_valid(m)
+    m["geometry"]["goal"] = {"lat_deg": 41.523, "lon_deg": -70.664, "heading_deg": 0.0}
+    assert v.is_valid(m)
+    both = copy.deepcopy(m)
+    both["geometry"]["goal"]["x_m"] = 1.0
+    assert not v.is_valid(both)
+    half = copy.deepcopy(m)
+    half["geometry"]["goal"].pop("lon_deg")
+    assert not v.is_valid(half)
+    for name in ("GoalSpec", "WaypointSpec", "StartSpec"):
+        assert {"lat_deg", "lon_deg", "x_m", "y_m"} <= set(schema["$defs"][name]["properties"])
