@@ -210,3 +210,26 @@ def test_a_survey_whose_legs_cross_land_is_refused_naming_its_area(data_dir: Pat
     with pytest.raises(MissionValidationError, match="legs come closer than the margin 10 m to land") as err:
         build_ocp(parse_mission(m), data_dir=data_dir)
     assert err.value.field == "survey.polygon_m"
+
+
+def test_land_through_the_http_api_plan_export_and_refusal(data_dir: Path, tmp_path: Path) -> None:
+    """The real service: the peninsula mission plans optimal with its land in the plan and a PNG
+    export; a start on land is a 422 naming the start."""
+    from fastapi.testclient import TestClient
+
+    from api.http import Settings, create_app
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 't.db'}", state_dir=tmp_path, data_dir=data_dir,
+                        sync_timeout_s=120.0)
+    with TestClient(create_app(settings)) as c:
+        bad = copy.deepcopy(MISSION)
+        bad["start"].update({"x_m": 115.0, "y_m": 50.0})
+        r = c.post("/v1/plans", json=bad)
+        assert r.status_code == 422, r.text
+        assert "start" in r.text and "lies on land" in r.text
+        r = c.post("/v1/plans", json=MISSION)
+        assert r.status_code == 201, r.text
+        plan = r.json()["plan"]
+        assert plan["status"] == "optimal" and plan["land"]["margin_m"] == MARGIN_M
+        png = c.get(f"/v1/plans/{r.json()['plan_id']}/export", params={"format": "png"})
+        assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
