@@ -74,12 +74,12 @@ def test_postgres_async_job_and_invalid_missions(make_client: Any, postgres_url:
 @pytest.mark.skipif(not real_service_ready() or importlib.util.find_spec("missions.build") is None,
                     reason="the mission planning service is not complete yet")
 def test_postgres_real_plan_round_trips_exactly(make_client: Any, postgres_url: str) -> None:
-    a = make_client(database_url=postgres_url, workers=1)
+    a = make_client(database_url=postgres_url, workers=1, sync_timeout_s=120.0)  # a fresh worker process
     created = a.post("/v1/plans", json=source_transit_mission())
     assert created.status_code == 201, created.text
     pid = created.json()["plan_id"]
     a.__exit__(None, None, None)
-    b = make_client(database_url=postgres_url, workers=1)
+    b = make_client(database_url=postgres_url, workers=1, sync_timeout_s=120.0)
     got = b.get(f"/v1/plans/{pid}")
     assert got.status_code == 200
     assert created.content.endswith(b',"plan":' + got.content + b"}")

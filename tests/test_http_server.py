@@ -18,6 +18,7 @@ from typing import Any
 import httpx
 import pytest
 
+from models.currents import lonlat_to_local_m
 from tests.conftest import REPO, SOURCE_TRANSIT, free_port, real_service_ready, source_transit_mission
 
 READY_TIMEOUT_S = 60.0
@@ -136,6 +137,7 @@ def _state_at(doc: dict[str, Any], i: int) -> tuple[dict[str, float], float]:
 def test_source_transit_end_to_end(start_server: Callable[..., Server]) -> None:
     server = start_server(fake=False)
     mission = source_transit_mission()
+    mission["origin"] = {"lat_deg": 41.52, "lon_deg": -70.67}  # GeoJSON is lon/lat: it needs an origin
     with httpx.Client(base_url=server.base, timeout=60.0) as c:
         t0 = time.perf_counter()
         r = c.post("/v1/plans", json=mission)
@@ -155,7 +157,8 @@ def test_source_transit_end_to_end(start_server: Callable[..., Server]) -> None:
         feature = gj.json()["features"][0]
         assert feature["geometry"]["type"] == "LineString"
         end = feature["geometry"]["coordinates"][-1]
-        assert abs(end[0] - 60.0) < 0.5 and abs(end[1] - 30.0) < 0.5
+        x, y = lonlat_to_local_m(end[0], end[1], origin_lon_deg=-70.67, origin_lat_deg=41.52)
+        assert abs(float(x) - 60.0) < 0.5 and abs(float(y) - 30.0) < 0.5
         csv = c.get(f"/v1/plans/{pid}/trajectory", params={"format": "csv"})
         assert csv.status_code == 200 and csv.headers["content-type"].startswith("text/csv")
         assert len(csv.text.strip().splitlines()) == len(plan["trajectory"]["t_s"]) + 1
@@ -232,7 +235,10 @@ def test_library_mission_plans_through_the_api(library_server: Server, path: Pat
         plan = got.json()
         assert plan.get("success") is True, (plan.get("status"), plan.get("diagnosis"), plan.get("error"))
         gj = c.get(f"/v1/plans/{pid}/trajectory", params={"format": "geojson"})
-        assert gj.status_code == 200, gj.text
+        if plan.get("origin"):
+            assert gj.status_code == 200, gj.text
+        else:  # GeoJSON positions are lon/lat: a plan in local metres only has none, and says why
+            assert gj.status_code == 404 and gj.json()["error"]["field"] == "origin", gj.text
 
 
 def test_a_hundred_concurrent_netcdf_requests_leave_the_server_alive(

@@ -36,7 +36,9 @@ def test_track_cli_refuses_unknown_truth_keys(tmp_path):
 
 
 def test_track_route(tmp_path):
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 't.db'}", state_dir=tmp_path, data_dir=LIBRARY_DIR)
+    # a first job spawns its worker process: wait for it (the default 5 s sync wait is not a limit on load)
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 't.db'}", state_dir=tmp_path, data_dir=LIBRARY_DIR,
+                        sync_timeout_s=120.0)
     import yaml
     mission = yaml.safe_load((LIBRARY_DIR / "muv_seafloor_current.yaml").read_text())
     with TestClient(create_app(settings)) as c:

@@ -221,10 +221,11 @@ class LaneProcess:
         self._discard()
 
     def _crash_detail(self) -> dict[str, Any]:
-        code = self.proc.exitcode if self.proc is not None else None
-        if self.proc is not None and code is None:
-            self.proc.join(1.0)
-            code = self.proc.exitcode
+        proc = self.proc  # one reference: a shutdown on another thread may discard it meanwhile
+        code = proc.exitcode if proc is not None else None
+        if proc is not None and code is None:
+            proc.join(1.0)
+            code = proc.exitcode
         how = f"signal {signal.Signals(-code).name}" if isinstance(code, int) and code < 0 else f"exit code {code}"
         self._discard()
         return {"code": "worker_crashed", "field": None, "errors": [],
