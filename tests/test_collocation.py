@@ -1,6 +1,5 @@
 """Direct collocation on the source's mUV problem: accuracy, energy, certificate, reuse."""
 
-import time
 
 import numpy as np
 import pytest
@@ -106,15 +105,12 @@ def test_penalty_form_approaches_hard_form(planner, default_plan):
 
 def test_replan_reuses_built_problem(planner, default_plan):
     ocp = source_muv_problem("hard", goal={"x": 58.0, "y": 32.0})
-    t0 = time.perf_counter()
     r = planner.plan(ocp, warm=default_plan)
-    elapsed = time.perf_counter() - t0
     assert r.status == "optimal"
     assert r.stats.reused_problem
     assert r.stats.build_time_s == 0.0
     assert r.trajectory.x[-1, 4] == pytest.approx(58.0, abs=1e-6)
     assert r.stats.iterations < default_plan.stats.iterations
-    assert elapsed < 5.0  # generous: the latency target is a benchmark, not a test
 
 
 def test_new_current_forecast_is_a_parameter(planner):

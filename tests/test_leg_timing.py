@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -142,23 +141,23 @@ def test_unconstrained_durations_match_scipy_per_leg():
         assert r.per_leg_energy_J[i] == pytest.approx(ref.fun, rel=1e-8), i
 
 
-def test_two_hundred_legs_solve_fast_and_reuse_the_compiled_problem():
+def test_two_hundred_legs_solve_and_reuse_the_compiled_problem():
+    """A re-solve with new data refills the parameters of the problem compiled once (its
+    speed is a benchmark's: benchmarks/bench_surveys.py)."""
     rng = np.random.default_rng(0)
     n = 200
     lt = LegTiming(n)
+    programs = {k: id(p.problem) for k, p in lt._programs.items()}
 
     def data():
         return (rng.uniform(100.0, 1000.0, n), rng.uniform(0, 2 * math.pi, n), rng.normal(0, 0.2, (n, 2)))
 
-    t0 = time.perf_counter()
     first = lt.solve(*data(), K, P_HOTEL, max_speed_m_s=2.0)
-    wall_first = time.perf_counter() - t0
     second = lt.solve(*data(), K, P_HOTEL, max_speed_m_s=2.5)
     assert first.status == second.status == "optimal"
-    assert wall_first < 1.0
-    assert second.solve_time_s < first.solve_time_s
-    assert second.compile_time_s < 0.2 * first.compile_time_s  # a parameter refill, not a compilation
+    assert {k: id(p.problem) for k, p in lt._programs.items()} == programs  # the same compiled problems
     assert np.all(np.isfinite(second.durations_s))
+    assert np.all(second.speeds_through_water_m_s <= 2.5 * (1 + 1e-6))
 
 
 def test_head_current_faster_than_max_speed_is_infeasible_and_names_the_leg():
