@@ -473,6 +473,128 @@ def thrusters_compare(
     typer.echo(json.dumps(doc, allow_nan=False, default=float) if as_json else doc["markdown"])
 
 
+def _batch_store_url(store: str | None) -> str:
+    """``--store``: a SQLAlchemy URL, or a SQLite file path; default the server's database
+    (``$DATABASE_URL`` or ``$TIDEPATH_STATE_DIR/tidepath.db``), so the API sees CLI batches."""
+    if store:
+        return store if "://" in store else f"sqlite:///{Path(store).resolve()}"
+    from api.http.settings import Settings
+
+    return Settings.from_env().resolved_database_url
+
+
+def _batch_lines(doc: dict[str, Any]) -> str:
+    run = doc.get("last_run") or {}
+    cache = doc.get("cache") or {}
+    rate = cache.get("hit_rate")
+    lines = [f"batch {doc['batch_id']} ({doc['kind']}{', ' + doc['name'] if doc.get('name') else ''}): "
+             f"{doc['state']} - {doc['done']}/{doc['tasks']} plans stored, {doc['succeeded']} verified, "
+             f"{doc['failed']} failed",
+             f"  this run: {run.get('submitted', 0)} submitted, {run.get('stored', 0)} stored, "
+             f"{run.get('already_stored', 0)} already stored (kept), {run.get('duplicates', 0)} duplicate results "
+             f"ignored, {run.get('wall_s', 0.0):.1f} s",
+             f"  NLP cache: {cache.get('hits', 0)}/{cache.get('lookups', 0)} lookups hit"
+             + (f" ({rate:.0%})" if rate is not None else "")
+             + f"; {cache.get('plans_reusing_a_built_nlp', 0)}/{cache.get('plans', 0)} plans reused a built NLP, "
+               f"on {len(cache.get('workers') or [])} workers"]
+    if doc.get("total_energy_J") is not None:
+        lines.append(f"  total energy of the verified plans {doc['total_energy_J']:.1f} J")
+    for r in doc["results"]:
+        if r["state"] != "done" or not r["success"]:
+            lines.append(f"  {r['label']}: {r['state']} {r.get('status') or ''} {r.get('error') or ''}".rstrip())
+    return "\n".join(lines)
+
+
+@app.command()
+@guarded
+def batch(
+    spec: Annotated[Path | None, typer.Argument(help="batch spec (.yaml/.json): kind batch (missions or a mission "
+                                                     "with sweep axes), ensemble or fleet; see docs/batch.md")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="an existing Dask scheduler, tcp://host:8786 (default "
+                                                       "$TIDEPATH_DASK_SCHEDULER, else an embedded LocalCluster)")]
+    = None,
+    workers: Annotated[int | None, typer.Option(help="worker processes of the embedded cluster (default: "
+                                                     "one per core)")] = None,
+    store: Annotated[str | None, typer.Option(help="plan store: SQLAlchemy URL or SQLite file (default: the "
+                                                   "server's database)")] = None,
+    resume_id: Annotated[str | None, typer.Option("--resume", help="resume a stored batch by its id "
+                                                                  "(instead of SPEC)")] = None,
+    data_dir: Annotated[Path | None, typer.Option(help="directory current files may be read from "
+                                                      "(default: the spec's)")] = None,
+    out: Annotated[Path | None, typer.Option(help="write batch.json, plans/, and ensemble.md/png or fleet.md here")]
+    = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the batch summary as JSON")] = False,
+    no_limits: NoLimits = False,
+) -> None:
+    """Plan many missions on Dask: a list, a sweep, an ensemble of currents or a fleet (exit 3 if any
+    plan is not verified). Plans are stored as they finish; run the same spec again to resume."""
+    from api.service.batch import dask_client, write_plans
+    from api.service.batch_jobs import execute, load_prepared, prepare_spec
+    from api.service.batch_spec import file_loader
+    from api.service.batch_store import BatchStore
+
+    if (spec is None) == (resume_id is None):
+        raise ModelInputError("spec", str(spec) if spec else None, "give a spec file or --resume BATCH_ID (one)")
+    if workers is not None and workers < 1:
+        raise ModelInputError("workers", workers, "must be an integer >= 1")
+    bstore = BatchStore(_batch_store_url(store))
+    try:
+        if spec is not None:
+            if not spec.is_file():
+                raise ModelInputError("spec", str(spec), "does not exist")
+            raw = safe_yaml_load(spec.read_text(encoding="utf-8"), source=spec.name)
+            prepared = prepare_spec(raw, data_dir=(data_dir or spec.parent).resolve(),
+                                    loader=file_loader(spec.parent.resolve()), limits=_limits(no_limits))
+        else:
+            prepared = load_prepared(bstore, str(resume_id))
+        with dask_client(scheduler, workers) as client, _bar(f"batch {prepared.id[:8]}", quiet=as_json) as step:
+            has_dash = "dashboard" in (client.scheduler_info().get("services") or {})
+            dash = getattr(client, "dashboard_link", None) if has_dash else None
+            if dash and not as_json:
+                typer.echo(f"Dask dashboard: {dash}", err=True)
+            doc = execute(prepared, client, bstore, progress=step)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            _write_json(out / "batch.json", doc)
+            write_plans(prepared.tasks, bstore, out)
+            _write_kind_outputs(doc, out)
+    finally:
+        bstore.close()
+    if as_json:
+        typer.echo(json.dumps(doc, allow_nan=False, default=float))
+    else:
+        typer.echo(_batch_lines(doc))
+        _echo_kind_tables(doc)
+        if out is not None:
+            typer.echo(f"wrote batch.json, plans/ to {out}")
+    if doc["state"] != "done" or doc["succeeded"] != doc["tasks"]:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _write_kind_outputs(doc: dict[str, Any], out: Path) -> None:
+    from api.service.ensemble import ensemble_markdown
+    from api.service.fleet import fleet_markdown
+
+    if doc.get("ensemble"):
+        (out / "ensemble.md").write_text(ensemble_markdown(doc["ensemble"]), encoding="utf-8")
+        if doc["ensemble"].get("robust"):
+            from api.batch_plot import ensemble_png
+
+            (out / "ensemble.png").write_bytes(ensemble_png(doc["ensemble"]))
+    if doc.get("fleet"):
+        (out / "fleet.md").write_text(fleet_markdown(doc["fleet"]), encoding="utf-8")
+
+
+def _echo_kind_tables(doc: dict[str, Any]) -> None:
+    from api.service.ensemble import ensemble_markdown
+    from api.service.fleet import fleet_markdown
+
+    if doc.get("ensemble"):
+        typer.echo(ensemble_markdown(doc["ensemble"]))
+    if doc.get("fleet"):
+        typer.echo(fleet_markdown(doc["fleet"]))
+
+
 @app.command()
 @guarded
 def bench(quick: Annotated[bool, typer.Option("--quick", help="reduced set, under two minutes")] = False) -> None:

@@ -16,7 +16,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("models", "optimizer", "missions", "api", "benchmarks")
-INTERFACES = ("api.cli", "api.http", "api.exports", "api.plot", "api.parsing")
+INTERFACES = ("api.cli", "api.http", "api.exports", "api.plot", "api.batch_plot", "api.parsing")
 
 # (module prefix, layer): the longest matching prefix decides; higher layers may import lower ones
 LAYERS: tuple[tuple[str, int], ...] = (

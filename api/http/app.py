@@ -31,6 +31,7 @@ from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from api.http.batches import BatchManager, batch_router
 from api.http.jobs import JobManager, WorkerPool, internal_error, jsonable
 from api.http.routes import ApiError, AppContext, router
 from api.http.schemas import ERR_BODY, ERR_TOO_LARGE
@@ -208,8 +209,13 @@ def _install_handlers(app: FastAPI) -> None:
         return ApiError(500, "internal", internal_error(exc)["message"]).response()
 
 
-def create_app(settings: Settings | None = None, service: Any = None) -> FastAPI:
-    """A new application. ``service`` is the planning service (default: api.service); tests pass a fake."""
+def create_app(settings: Settings | None = None, service: Any = None, *, dask_scheduler: str | None = None,
+               dask_workers: int | None = None) -> FastAPI:
+    """A new application. ``service`` is the planning service (default: api.service); tests pass a fake.
+
+    Batches (``/v1/batches``) run on the Dask scheduler ``dask_scheduler`` (default
+    ``$TIDEPATH_DASK_SCHEDULER``), else on an embedded LocalCluster of ``dask_workers`` processes
+    (default ``$TIDEPATH_DASK_WORKERS``, else one per core) started on the first batch."""
     settings = settings or Settings.from_env()
     store = PlanStore(settings.resolved_database_url)
     interrupted = store.recover_interrupted()
@@ -239,12 +245,16 @@ def create_app(settings: Settings | None = None, service: Any = None) -> FastAPI
         openapi_tags=[{"name": "plans", "description": "Plan, fetch, export and re-plan"},
                       {"name": "missions", "description": "Mission validation"},
                       {"name": "vehicles", "description": "The vehicle catalogue"},
+                      {"name": "batches", "description": "Batches, ensembles and fleets on Dask"},
                       {"name": "service", "description": "Health"}],
     )
     app.state.ctx = ctx
     app.state.interrupted = interrupted
+    app.state.batches = BatchManager(settings.resolved_database_url, settings.data_dir, settings.limits,
+                                     scheduler=dask_scheduler, n_workers=dask_workers)
     _install_handlers(app)
     app.include_router(router)
+    app.include_router(batch_router)
     _install_docs(app)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     return app
@@ -307,6 +317,10 @@ def close_app(app: FastAPI, timeout_s: float = 0.0) -> None:
     ctx: AppContext = app.state.ctx
     ctx.jobs.close(timeout_s)
     ctx.store.close()
+    batches = getattr(app.state, "batches", None)
+    if batches is not None:
+        app.state.batches = None
+        batches.close()
 
 
 def serve(host: str = "127.0.0.1", port: int = 8000, settings: Settings | None = None,

@@ -248,3 +248,32 @@ class HealthResponse(BaseModel):
     model_config = ConfigDict(json_schema_extra={"examples": [
         {"status": "ok", "version": "0.1.0", "database": {"ok": True, "backend": "sqlite"},
          "workers": {"busy": 1, "total": 2, "queued": 0, "queue_size": 4}}]})
+
+
+# -- batches ------------------------------------------------------------------------------------
+class BatchAccepted(BaseModel):
+    """A batch accepted (or resumed): poll its status at ``poll``."""
+
+    batch_id: str = Field(description="the batch's id: a hash of its kind and its tasks' content keys")
+    kind: Literal["batch", "ensemble", "fleet"]
+    state: Literal["running"]
+    tasks: int = Field(description="plans in the batch (duplicates by content counted once)")
+    poll: str = Field(description="GET this for the batch's status and results")
+
+
+class BatchStatus(BaseModel):
+    """A batch's state, counts, NLP cache hit rate and one row per task (open object: see docs/batch.md)."""
+
+    model_config = ConfigDict(extra="allow")
+    batch_id: str
+    kind: Literal["batch", "ensemble", "fleet"]
+    state: Literal["running", "done", "failed", "interrupted"]
+    tasks: int
+    done: int
+    failed: int
+    pending: int
+    succeeded: int
+    total_energy_J: float | None = None
+    cache: dict[str, Any] = Field(default_factory=dict, description="lookups, hits, hit_rate, plan_reuse_rate, workers")
+    results: list[dict[str, Any]] = Field(default_factory=list, description="key, label, axes, state, status, "
+                                          "objective, energy_J, plan (URL)")
