@@ -4,9 +4,10 @@ Panels: (1) the path in the local plan frame (x east, y north, m; equal aspect) 
 current field as arrows, with the start, the goal, waypoints, keep-out zones and the
 operating area of the mission; (2) speed through the water and over ground; (3) the
 controls, one y axis per unit; (4) electrical power (total and its terms) and the
-cumulative energy in Wh. A plan without a trajectory (infeasible, solver error) still
-gets a plan.png: a page that says so, with the solver's message and diagnosis, so the
-output directory always explains itself.
+cumulative energy in Wh; (5) for a plan with a depth state (abe_3d) the depth profile with its
+band and, when the document carries it, the seabed under the path and the altitude band. A
+plan without a trajectory (infeasible, solver error) still gets a plan.png: a page that says
+so, with the solver's message and diagnosis, so the output directory always explains itself.
 
 Rendering uses matplotlib's Agg canvas on a bare :class:`~matplotlib.figure.Figure`
 (no pyplot, no display, no global backend state), so it is safe in the HTTP server's
@@ -65,15 +66,16 @@ def plan_figure(doc: dict[str, Any], *, current_field: CurrentField | None = Non
     traj = doc["trajectory"]
     units: dict[str, str] = traj.get("units") or {}
     instants = _instants_s(current_field, track, _bbox(track, mission_geometry(doc))) if current_field else []
+    n_right = 3 if track.z_points_m is None else 4  # a plan with a depth state gets a depth profile
     if instants:  # a current that changes over the plan: a row of maps at several instants
-        grid = fig.add_gridspec(4, 2, width_ratios=(1.05, 1.0), height_ratios=(1.0, 1.0, 1.0, 1.25))
-        row = grid[3, :].subgridspec(1, len(instants))
+        grid = fig.add_gridspec(n_right + 1, 2, width_ratios=(1.05, 1.0), height_ratios=(1.0,) * n_right + (1.25,))
+        row = grid[n_right, :].subgridspec(1, len(instants))
         vmax = _max_speed_m_s(current_field, track, _bbox(track, mission_geometry(doc)), instants)
         for k, t in enumerate(instants):
             _instant_panel(fig.add_subplot(row[0, k]), doc, track, current_field, t, vmax)
     else:
-        grid = fig.add_gridspec(3, 2, width_ratios=(1.05, 1.0))
-    ax_path = fig.add_subplot(grid[:3, 0])
+        grid = fig.add_gridspec(n_right, 2, width_ratios=(1.05, 1.0))
+    ax_path = fig.add_subplot(grid[:n_right, 0])
     ax_speed = fig.add_subplot(grid[0, 1])
     ax_ctrl = fig.add_subplot(grid[1, 1], sharex=ax_speed)
     ax_power = fig.add_subplot(grid[2, 1], sharex=ax_speed)
@@ -81,7 +83,11 @@ def plan_figure(doc: dict[str, Any], *, current_field: CurrentField | None = Non
     _speed_panel(ax_speed, doc, track, current_field)
     _controls_panel(ax_ctrl, traj, track.t_s, units)
     _power_panel(ax_power, doc, traj, track.t_s)
-    ax_power.set_xlabel("time t (s)")
+    last = ax_power
+    if n_right == 4:
+        last = fig.add_subplot(grid[3, 1], sharex=ax_speed)
+        _depth_panel(last, doc, track)
+    last.set_xlabel("time t (s)")
     fig.suptitle(_title(doc, track), fontsize=12)
     return fig
 
@@ -354,6 +360,53 @@ def _power_panel(ax: Axes, doc: dict[str, Any], traj: dict[str, Any], t_s: np.nd
     twin.set_ylabel("cumulative energy (Wh)")
     ax.legend(lines, [ln.get_label() for ln in lines], loc="best", fontsize=8)
     ax.set_title("power and energy", fontsize=10)
+
+
+def depth_profile(doc: dict[str, Any]) -> dict[str, Any]:
+    """The depth profile of a plan with a depth state (docs/depth.md §1): ``depth_m`` per
+    trajectory time (positive down), the mission's depth band (``limits.depth.band_m``) if any,
+    and, when the document carries the seabed under the path (``altitude.seabed_depth_m``, one
+    per trajectory time, with ``altitude.band_m``), the seabed depth and the altitude above it."""
+    track = plan_track(doc)
+    if track.z_points_m is None:
+        raise ModelInputError("trajectory.states.depth_m", None, "is missing: the plan has no depth state")
+    out: dict[str, Any] = {"t_s": track.t_s, "depth_m": -track.z_points_m}
+    limits = ((doc.get("mission") or {}).get("limits") or {})
+    band = (limits.get("depth") or {}).get("band_m")
+    if isinstance(band, list | tuple) and len(band) == 2:
+        out["depth_band_m"] = (float(band[0]), float(band[1]))
+    alt = doc.get("altitude")
+    if isinstance(alt, dict) and alt.get("seabed_depth_m") is not None:
+        seabed = np.array([np.nan if v is None else v for v in alt["seabed_depth_m"]], dtype=float)
+        if seabed.size == track.t_s.size:
+            out["seabed_depth_m"] = seabed
+            out["altitude_m"] = seabed - out["depth_m"]
+            if isinstance(alt.get("band_m"), list | tuple) and len(alt["band_m"]) == 2:
+                out["altitude_band_m"] = (float(alt["band_m"][0]), float(alt["band_m"][1]))
+    return out
+
+
+def _depth_panel(ax: Axes, doc: dict[str, Any], track: Any) -> None:
+    """Depth (positive down, drawn downwards) over time, the depth band, and the seabed and the
+    altitude band above it when the document carries them."""
+    prof = depth_profile(doc)
+    t = prof["t_s"]
+    ax.plot(t, prof["depth_m"], color="tab:blue", lw=1.8, label="depth")
+    if "depth_band_m" in prof:
+        for d in prof["depth_band_m"]:
+            ax.axhline(d, color="tab:blue", ls=":", lw=1.0)
+    if "seabed_depth_m" in prof:
+        ax.fill_between(t, prof["seabed_depth_m"], np.nanmax(prof["seabed_depth_m"]) + 5.0, color="tan", alpha=0.6,
+                        label="seabed under the path")
+        if "altitude_band_m" in prof:
+            lo, hi = prof["altitude_band_m"]
+            ax.fill_between(t, prof["seabed_depth_m"] - hi, prof["seabed_depth_m"] - lo, color="tab:green",
+                            alpha=0.2, label=f"altitude band {lo:g}-{hi:g} m")
+    ax.invert_yaxis()
+    ax.set_ylabel("depth (m, down)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("depth profile" + (" over the seabed" if "seabed_depth_m" in prof else ""), fontsize=10)
 
 
 def _no_trajectory_page(fig: Figure, doc: dict[str, Any]) -> None:

@@ -18,7 +18,15 @@ from typing import Any
 from missions.document import Mission
 from missions.errors import MissionValidationError, format_value
 from missions.land import build_land
-from missions.parts import build_current, build_vehicle_model, grid_coverage_notes, mission_depth_m
+from missions.parts import (
+    apply_depth,
+    build_current,
+    build_vehicle_model,
+    depth_guess,
+    depth_state_name,
+    grid_coverage_notes,
+    mission_depth_m,
+)
 from missions.schema.endpoints import Origin
 from models.currents import GriddedCurrent
 from models.errors import ModelInputError
@@ -39,6 +47,9 @@ class BuiltMission:
     legs: Any | None = None
     """The geometry's own planning data (a survey's :class:`SurveyLegs`), else None."""
     notes: list[str] = field(default_factory=list)
+    depth_legs: list[Any] = field(default_factory=list)
+    """Passive descent and ascent legs (missions.parts.PassiveVerticalLeg) outside the planned
+    horizon, for a vehicle with a depth state (docs/depth.md §4)."""
 
     @property
     def geometry(self) -> Any:
@@ -84,6 +95,8 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
                                                 f"needs a vehicle with a position; {model.id} has none")
         parts["constraints"] = replace(parts["constraints"], land=land)
         _check_legs_clear(gb.extra, land)
+    depth_notes, depth_legs = apply_depth(mission, model, current, parts, data_dir=data_dir, mission_dir=mission_dir)
+    notes.extend(depth_notes)
     if isinstance(current, GriddedCurrent):
         notes.extend(grid_coverage_notes(current, parts))
     depth = mission_depth_m(mission)
@@ -94,6 +107,9 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
         ocp.validate()
     except ModelInputError as exc:
         raise MissionValidationError.single(exc.field, exc.value, f"{format_value(exc.value)} {exc.expected}") from exc
-    return BuiltMission(ocp=ocp, mission=mission, guess_hint=gb.guess_hint,
+    guess_hint = gb.guess_hint
+    if guess_hint is None and depth_state_name(model) is not None:
+        guess_hint = depth_guess(ocp)
+    return BuiltMission(ocp=ocp, mission=mission, guess_hint=guess_hint,
                         z_m=None if depth is None else (-float(depth) if depth else 0.0),
-                        origin=mission.origin, legs=gb.extra, notes=notes)
+                        origin=mission.origin, legs=gb.extra, notes=notes, depth_legs=depth_legs)

@@ -12,8 +12,10 @@ abe_surge's speed is over ground, so in a current its propeller speed is left fr
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -345,3 +347,252 @@ def grid_coverage_notes(current: GriddedCurrent, parts: dict[str, Any]) -> list[
         out.append(f"the current file covers t = {span[0]:g}..{span[1]:g} s; outside it the first and last "
                    "fields are held (time_coverage: hold)")
     return out[:6]
+
+
+# -- depth (vehicles with a depth state: abe_3d; docs/depth.md §4) ---------------------------------
+DESCENT, ASCENT = "descent", "ascent"
+
+
+def depth_state_name(model: DynamicsModel) -> str | None:
+    """The model's depth state (m, positive down), or None for a planar model."""
+    name = model.options.get("depth_state")
+    return name if isinstance(name, str) else None
+
+
+@dataclass(frozen=True)
+class PassiveVerticalLeg:
+    """A descent or ascent on a weight with the thrusters idle (docs/depth.md §2.4).
+
+    From rest, m_h w' = F - Z_ww w|w| with F the weight's net pull (less or plus the trim) gives
+    w(t) = v_t tanh(t / tau), v_t = sqrt(F / Z_ww), tau = m_h / (Z_ww v_t), and the distance
+    s(t) = v_t tau ln cosh(t / tau): the time to cover D is tau arccosh(exp(D / (v_t tau))).
+    Propulsion energy is 0; the hotel energy is the model's power at rest over that time.
+    """
+
+    kind: str
+    from_depth_m: float
+    to_depth_m: float
+    weight_N: float
+    net_force_N: float
+    terminal_speed_m_s: float
+    duration_s: float
+    hotel_power_W: float
+
+    @property
+    def hotel_J(self) -> float:
+        return self.hotel_power_W * self.duration_s
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "from_depth_m": self.from_depth_m, "to_depth_m": self.to_depth_m,
+                "weight_N": self.weight_N, "net_force_N": self.net_force_N,
+                "terminal_speed_m_s": self.terminal_speed_m_s, "duration_s": self.duration_s,
+                "energy_J": {"propulsion": 0.0, "hotel": self.hotel_J, "total": self.hotel_J}}
+
+
+def passive_vertical_leg(model: DynamicsModel, kind: str, from_depth_m: float,
+                         to_depth_m: float) -> PassiveVerticalLeg:
+    """The passive descent (from the surface on the descent weight) or ascent (on dropping the
+    ascent weight) between two depths, by the closed form of :class:`PassiveVerticalLeg`."""
+    p = model.params["abe"]
+    if kind == DESCENT:
+        weight = float(p.descent_weight_N)
+        force = weight - float(p.net_buoyancy_N)  # down
+    elif kind == ASCENT:
+        weight = float(p.ascent_weight_N)
+        force = weight + float(p.net_buoyancy_N)  # up
+    else:
+        raise ModelInputError("kind", kind, f"must be {DESCENT!r} or {ASCENT!r}")
+    if force <= 0:
+        raise ModelInputError(f"vehicle.overrides.{kind}_weight_N", weight,
+                              f"the {kind} weight does not overcome the trim net_buoyancy_N "
+                              f"{float(p.net_buoyancy_N):g} N (net pull {force:g} N)")
+    z_drag, mass = float(p.heave_drag_kg_per_m), float(p.heave_mass_kg)
+    v_t = math.sqrt(force / z_drag)
+    tau = mass / (z_drag * v_t)
+    a = abs(to_depth_m - from_depth_m) / (v_t * tau)
+    # arccosh(exp(a)) = a + ln(1 + sqrt(1 - exp(-2 a))), without overflow for deep water
+    duration = tau * (a + math.log1p(math.sqrt(-math.expm1(-2.0 * a)))) if a > 0 else 0.0
+    x0 = np.zeros(model.nx)
+    x0[model.state_index(depth_state_name(model) or "depth")] = max(from_depth_m, to_depth_m)
+    hotel = float(np.asarray(model.power(x0, np.zeros(model.nu), np.zeros(2))).ravel()[0])
+    return PassiveVerticalLeg(kind, float(from_depth_m), float(to_depth_m), weight, force, v_t, duration, hotel)
+
+
+def _seabed_surface(mission: Mission, current: CurrentField | None, *, data_dir: str | Path,
+                    mission_dir: str | Path | None) -> Any:
+    """The altitude section's bathymetry as a models.seabed.SeabedSurface in the plan frame."""
+    from models.bathymetry import read_bathymetry
+    from models.seabed import SeabedSurface
+
+    bs = mission.limits.altitude.bathymetry  # type: ignore[union-attr]
+    where = "limits.altitude.bathymetry"
+    path = resolve_data_path(bs.path, mission_dir=mission_dir, data_dir=data_dir, field=f"{where}.path")
+    lat0 = lon0 = None
+    if mission.origin is not None:
+        lat0, lon0 = mission.origin.lat_deg, mission.origin.lon_deg
+    elif isinstance(current, GriddedCurrent) and current.source and "origin_lat_deg" in current.source:
+        lat0, lon0 = current.source["origin_lat_deg"], current.source["origin_lon_deg"]
+    try:
+        bathy = read_bathymetry(path, variable=bs.variable, origin_lat_deg=lat0, origin_lon_deg=lon0)
+        if bathy.origin_lat_deg is not None and lat0 is None:
+            raise ModelInputError(f"{where}.path", bs.path, "is on lon/lat: give the mission's origin so the seabed "
+                                                            "and the mission share one frame")
+        return SeabedSurface.from_bathymetry(bathy, label=f"the seabed of {bs.path}")
+    except ModelInputError as exc:
+        name = exc.field.replace("limits.land.bathymetry", where)
+        name = name if name.startswith(where) else f"{where}.path"
+        value = bs.path if name == f"{where}.path" else exc.value
+        raise MissionValidationError.single(
+            name, value, display_path(f"{format_value(value)} {exc.expected}", bs.path, path, data_dir)) from exc
+    except (OSError, RuntimeError, ValueError, KeyError, IndexError) as exc:
+        reason = display_path(" ".join(str(exc).split()), bs.path, path, data_dir)
+        raise MissionValidationError.single(f"{where}.path", bs.path,
+                                            f"{bs.path!r} could not be read as NetCDF ({type(exc).__name__}: "
+                                            f"{reason})") from exc
+
+
+def _with_value(b: Boundary, name: str, value: float) -> Boundary:
+    weights = dict(b.weights)
+    if b.mode == "penalty":
+        weights[name] = max(weights.values(), default=1.0)
+    return Boundary({**b.values, name: float(value)}, b.mode, weights)
+
+
+def apply_depth(mission: Mission, model: DynamicsModel, current: CurrentField | None, parts: dict[str, Any], *,
+                data_dir: str | Path,
+                mission_dir: str | Path | None = None) -> tuple[list[str], list[PassiveVerticalLeg]]:
+    """Depth into the OCP parts (in place) for a vehicle with a depth state: start and goal depth,
+    the depth band as state bounds, the altitude band above a seabed surface; and the passive
+    descent and ascent legs. Returns (notes, legs). A planar vehicle with a depth or altitude
+    section is refused naming it."""
+    lim = mission.limits
+    name = depth_state_name(model)
+    if name is None:
+        for sec in ("depth", "altitude"):
+            if getattr(lim, sec) is not None:
+                raise MissionValidationError.single(
+                    f"limits.{sec}", sec, f"needs a vehicle with a depth state (abe_3d); {mission.vehicle.id} is "
+                                          "planar (its depth only labels the exports)")
+        return [], []
+    if getattr(mission.geometry, "type", None) == "survey":
+        # the survey plans its legs and turns as planar OCPs of their own (missions/survey_planning.py)
+        raise MissionValidationError.single(
+            "geometry.type", "survey",
+            f"a survey with {mission.vehicle.id} (a vehicle with depth) is not supported yet: its legs and turns are "
+            "planned planar; use 'abe' for the survey, or a transit or route with limits.altitude for altitude keeping")
+    spec = lim.depth
+    notes: list[str] = []
+    seabed = None
+    start_xy = tuple(parts["initial"].values.get(k, 0.0) for k in ("x", "y"))
+    goal_xy = tuple(parts["final"].values.get(k, 0.0) for k in ("x", "y"))
+    if lim.altitude is not None:
+        from optimizer.problem import AltitudeBand
+
+        seabed = _seabed_surface(mission, current, data_dir=data_dir, mission_dir=mission_dir)
+        lo, hi = lim.altitude.band_m
+        parts["constraints"] = dataclasses.replace(parts["constraints"], altitude=AltitudeBand(seabed, lo, hi))
+        notes.append(f"altitude held in [{lo:g}, {hi:g}] m above {seabed.label} (a cubic B-spline of the "
+                     f"{len(seabed.x_m)} x {len(seabed.y_m)} grid)")
+    start = spec.start_m if spec is not None and spec.start_m is not None else mission_depth_m(mission)
+    goal = spec.goal_m if spec is not None and spec.goal_m is not None else None
+    if seabed is not None:
+        mid = 0.5 * sum(lim.altitude.band_m)  # type: ignore[union-attr]
+        if start is None:
+            start = float(seabed.depth_at([start_xy])[0]) - mid
+            notes.append(f"start depth {start:.2f} m: the middle of the altitude band above the seabed")
+        if goal is None:
+            goal = float(seabed.depth_at([goal_xy])[0]) - mid
+            notes.append(f"goal depth {goal:.2f} m: the middle of the altitude band above the seabed")
+    if start is None:
+        raise MissionValidationError.single("limits.depth.start_m", None,
+                                            f"{mission.vehicle.id} plans its depth: give depth_m, limits.depth.start_m "
+                                            "or limits.altitude")
+    goal = start if goal is None else goal
+    if seabed is not None:
+        lo, hi = lim.altitude.band_m  # type: ignore[union-attr]
+        for label, xy, d in (("start_m", start_xy, start), ("goal_m", goal_xy, goal)):
+            alt = float(seabed.depth_at([xy])[0]) - d
+            if not lo - 1e-9 <= alt <= hi + 1e-9:
+                raise MissionValidationError.single(
+                    f"limits.depth.{label}", d, f"{d:g} m is {alt:.2f} m above the seabed at ({xy[0]:g}, {xy[1]:g}) m, "
+                                                f"outside the altitude band [{lo:g}, {hi:g}] m")
+    parts["initial"] = _with_value(parts["initial"], name, start)
+    parts["final"] = _with_value(parts["final"], name, goal)
+    if spec is not None and spec.band_m is not None:
+        lo, hi = spec.band_m
+        c = parts["constraints"]
+        parts["constraints"] = dataclasses.replace(c, state_bounds={**c.state_bounds, name: (float(lo), float(hi))})
+    legs: list[PassiveVerticalLeg] = []
+    try:
+        if spec is not None and spec.descent:
+            legs.append(passive_vertical_leg(model, DESCENT, 0.0, start))
+        if spec is not None and spec.ascent:
+            legs.append(passive_vertical_leg(model, ASCENT, goal, 0.0))
+    except ModelInputError as exc:
+        raise MissionValidationError.single(exc.field, exc.value, f"{format_value(exc.value)} {exc.expected}") from exc
+    for leg in legs:
+        notes.append(f"{leg.kind} leg (passive, thrusters idle): {leg.from_depth_m:g} m to {leg.to_depth_m:g} m "
+                     f"on a {leg.weight_N:g} N weight at up to {leg.terminal_speed_m_s:.3f} m/s, "
+                     f"{leg.duration_s:.1f} s, propulsion 0 J, hotel {leg.hotel_J:.0f} J (outside the planned horizon)")
+    return notes, legs
+
+
+def depth_guess(ocp: Any) -> Any:
+    """A straight-line guess whose depth follows the seabed at mid-band (with an altitude band) or
+    runs linearly from the start to the goal depth, with the matching heave speed. Why: the
+    straight line's steady-state fill has no opinion on depth (docs/depth.md §4)."""
+    from optimizer.guess import Guess, straight_line
+
+    m = ocp.model
+    name = depth_state_name(m)
+    g = straight_line(ocp)
+    if name is None:
+        return g
+    i = m.state_index(name)
+    s = (g.t_s - g.t_s[0]) / max(g.t_s[-1] - g.t_s[0], 1e-9)
+    d0, d1 = ocp.initial.values.get(name, 0.0), ocp.final.values.get(name, ocp.initial.values.get(name, 0.0))
+    depth = d0 + (d1 - d0) * s
+    alt = ocp.constraints.altitude
+    if alt is not None and m.position_index is not None:
+        ix, iy = m.position_index
+        follow = alt.seabed.depth_at(np.column_stack([g.x[:, ix], g.x[:, iy]])) - 0.5 * (alt.min_m + alt.max_m)
+        depth = follow + (d0 - follow[0]) * (1 - s) + (d1 - follow[-1]) * s
+    x = g.x.copy()
+    x[:, i] = depth
+    heave = m.options.get("heave_state")
+    if isinstance(heave, str):
+        x[:, m.state_index(heave)] = -np.gradient(depth, g.t_s)
+    x_lb, x_ub, _, _ = ocp.bounds()
+    return Guess(g.t_s, np.clip(x, x_lb, x_ub), g.u, g.duration_s, g.phase_durations_s)
+
+
+def depth_report(ocp: Any, trajectory: Any, legs: Sequence[PassiveVerticalLeg] = ()) -> dict[str, Any] | None:
+    """What a plan document should carry for a vehicle with depth (docs/depth.md §3, §4), as plain
+    data: the heave energy (the vertical pair's propulsion, J) and its share of the propulsion and
+    of the total; with an altitude band, the seabed depth under each trajectory point (for the
+    plot's profile) and the altitude range flown; the passive descent and ascent legs. None for a
+    planar vehicle. Energies by the trapezoid rule on the trajectory's samples."""
+    m = ocp.model
+    name = depth_state_name(m)
+    if name is None or trajectory is None:
+        return None
+    t = np.asarray(trajectory.t_s, float)
+    out: dict[str, Any] = {"depth_state": name, "frame": "depth m positive down; plan z = -depth"}
+    heave_name = m.options.get("heave_power_output")
+    if isinstance(heave_name, str):
+        heave_J = float(np.trapezoid(trajectory.output(heave_name), t))
+        e = trajectory.energy_breakdown_J()
+        out["heave_energy_J"] = heave_J
+        out["heave_share_of_propulsion"] = heave_J / e["propulsion"] if e.get("propulsion", 0.0) > 0 else None
+        out["heave_share_of_total"] = heave_J / e["total"] if e.get("total", 0.0) > 0 else None
+    alt = ocp.constraints.altitude
+    if alt is not None and m.position_index is not None:
+        ix, iy = m.position_index
+        seabed = alt.seabed.depth_at(np.column_stack([trajectory.x[:, ix], trajectory.x[:, iy]]))
+        altitude = seabed - trajectory.x[:, m.state_index(name)]
+        out["altitude"] = {"label": alt.seabed.label, "band_m": [float(alt.min_m), float(alt.max_m)],
+                           "seabed_depth_m": seabed.tolist(), "min_m": float(np.min(altitude)),
+                           "max_m": float(np.max(altitude))}
+    if legs:
+        out["depth_legs"] = [leg.as_dict() for leg in legs]
+    return out

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from models.base import DynamicsModel
-from optimizer.problem import OCP
+from optimizer.problem import OCP, depth_index
 
 
 @dataclass(frozen=True)
@@ -225,6 +225,9 @@ def straight_line(ocp: OCP, n: int = 201, duration_s: float | None = None, ramp:
                 fx, fu = fill
                 grid = fx[:, m.surge_index]
                 skip = {m.surge_index, m.heading_index, *(i for i in pos if i is not None)}
+                zi = depth_index(m)
+                if zi is not None:  # depth is not a function of speed: it keeps its start-to-goal line
+                    skip.add(zi)
                 for i in range(m.nx):
                     if i not in skip:
                         xs[:, i] = np.interp(speed, grid, fx[:, i])

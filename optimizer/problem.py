@@ -151,6 +151,33 @@ class LandKeepOut:
         return (self.obstacle.digest(), float(self.margin_m))
 
 
+def depth_index(model: DynamicsModel) -> int | None:
+    """Index of the model's depth state (m, positive down), or None for a planar model. A model
+    with depth declares the state's name as ``options["depth_state"]`` (docs/depth.md §2)."""
+    name = model.options.get("depth_state")
+    return model.state_index(name) if isinstance(name, str) else None
+
+
+@dataclass(frozen=True, eq=False)
+class AltitudeBand:
+    """Hold the altitude above the seabed, seabed_depth(x, y) - depth, within [min_m, max_m]
+    at every collocation point (docs/depth.md §3); needs a vehicle with a depth state."""
+
+    seabed: Any
+    """A models.seabed.SeabedSurface (seabed depth, m positive down, a B-spline of x, y)."""
+    min_m: float
+    max_m: float
+
+    def validate(self, where: str) -> None:
+        if not (np.isfinite(self.min_m) and np.isfinite(self.max_m) and 0.0 <= self.min_m <= self.max_m):
+            raise ModelInputError(f"{where}.band_m", (self.min_m, self.max_m),
+                                  "must be finite with 0 <= min <= max (m above the seabed)")
+
+    def key(self) -> tuple:
+        """What an NLP built with it depends on (the seabed is baked in; the band is a row bound)."""
+        return (self.seabed.digest(), float(self.min_m), float(self.max_m))
+
+
 def validate_convex_ccw(vertices: Sequence[Sequence[float]], where: str) -> None:
     v = np.asarray(vertices, dtype=float)
     if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
@@ -196,6 +223,8 @@ class PathConstraints:
     land: LandKeepOut | None = None
     """Land and shallow seabed kept out with a margin (from the current file's masked cells
     and/or a bathymetry grid)."""
+    altitude: AltitudeBand | None = None
+    """Altitude above a seabed surface held within a band (vehicles with a depth state)."""
 
     def validate(self, model: DynamicsModel) -> None:
         for name, (lo, hi) in self.control_bounds.items():
@@ -225,6 +254,11 @@ class PathConstraints:
                 raise ModelInputError("limits.land", self.land.obstacle.label,
                                       f"needs a vehicle with a position; {model.id} has none")
             self.land.validate("limits.land")
+        if self.altitude is not None:
+            if depth_index(model) is None or model.position_index is None:
+                raise ModelInputError("limits.altitude", self.altitude.seabed.label,
+                                      f"needs a vehicle with a position and a depth state; {model.id} has none")
+            self.altitude.validate("limits.altitude")
 
 
 @dataclass(frozen=True)

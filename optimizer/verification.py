@@ -18,7 +18,7 @@ states the tolerances). What is checked, on the controls a vehicle would actuall
   controller must absorb within about its horizon. The open-loop miss is reported beside it;
 - **bounds** on the re-simulated trajectory, sampled ``samples_per_interval`` times per
   interval: state bounds, the power and speed limits, keep-out circles and polygons, the
-  operating area;
+  operating area, the land margin, the altitude band above a seabed surface;
 - **energy**: the re-simulated electrical energy (quadrature of the power) against the
   plan's, reported.
 
@@ -34,7 +34,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from optimizer.problem import OCP, KeepOutCircle, KeepOutPolygon, halfplanes
+from optimizer.problem import OCP, KeepOutCircle, KeepOutPolygon, depth_index, halfplanes
 from optimizer.transcription.collocation import (
     TURN_SPEED_FLOOR_M_S,
     BuiltCollocation,
@@ -355,6 +355,24 @@ class Verifier:
             if worst > s.position_tolerance_m:
                 failures.append(f"bounds: the re-simulated path comes within {float(np.min(dist)):.3g} m of "
                                 f"{c.land.obstacle.label}, inside the margin {c.land.margin_m:g} m")
+        if m.position_index is not None and c.altitude is not None and depth_index(m) is not None:
+            # altitude above the seabed spline on the re-simulated samples (docs/depth.md §3)
+            ix, iy = m.position_index
+            pos = np.column_stack([X[:, ix], X[:, iy]])
+            alt_m = c.altitude.seabed.depth_at(pos) - X[:, depth_index(m)]
+            excess = np.maximum(c.altitude.min_m - alt_m, alt_m - c.altitude.max_m)  # > 0: outside the band
+            worst = float(np.max(excess))
+            bad |= excess > s.position_tolerance_m
+            viol["altitude_m"] = max(worst, 0.0)
+            off_grid = int(np.sum(c.altitude.seabed.outside(pos)))
+            if worst > s.position_tolerance_m:
+                i = int(np.argmax(excess))
+                failures.append(f"bounds: the re-simulated altitude reaches {alt_m[i]:.3g} m above "
+                                f"{c.altitude.seabed.label} at t = {tt[i]:.4g} s, outside the band "
+                                f"[{c.altitude.min_m:g}, {c.altitude.max_m:g}] m")
+            if off_grid:
+                failures.append(f"bounds: {off_grid} re-simulated samples lie outside the seabed grid, where the "
+                                "altitude is unknown")
         if goal_err is not None and goal_err > s.goal_tolerance_m:
             what = (f"position drift over {s.drift_window_s:g} s (summed interval defects)" if self.unstable
                     else "open-loop re-simulated distance from the planned path")

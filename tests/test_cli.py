@@ -50,7 +50,7 @@ def test_vehicles_json_lists_provenance():
     r = run("vehicles", "--json")
     assert r.exit_code == 0
     cat = {v["id"]: v for v in json.loads(r.stdout)}
-    assert set(cat) == {"muv", "abe", "abe_surge", "explorer100", "point"}
+    assert set(cat) == {"muv", "abe", "abe_surge", "abe_3d", "explorer100", "point"}
     kt = next(p for p in cat["muv"]["parameters"] if p["name"] == "torque_constant_Nm_per_A")
     assert kt["value"] == 0.014 and kt["unit"] == "N m/A" and "§1.2" in kt["source"]
     mass = next(p for p in cat["muv"]["parameters"] if p["name"] == "mass_kg")

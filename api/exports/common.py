@@ -34,6 +34,16 @@ class Track:
     x_east_m: np.ndarray
     y_north_m: np.ndarray
     z_m: float | None
+    z_points_m: np.ndarray | None = None
+    """z (m, up, negative below the surface) of each point, from the plan's depth state
+    (``trajectory.states.depth_m``, positive down: z = -depth) for a vehicle that plans its
+    depth (docs/depth.md §1); None for a planar plan (``z_m`` is then its constant z)."""
+
+    def z_series_m(self) -> np.ndarray | None:
+        """z (m, up) per point: the planned depth where there is one, else the constant z_m, else None."""
+        if self.z_points_m is not None:
+            return self.z_points_m
+        return None if self.z_m is None else np.full(self.t_s.size, self.z_m)
 
 
 def trajectory_of(doc: dict[str, Any]) -> dict[str, Any]:
@@ -93,7 +103,11 @@ def plan_track(doc: dict[str, Any]) -> Track:
         y = finite_series(document_series(states["y_m"], "trajectory.states.y_m", t.size), "trajectory.states.y_m")
     else:
         y = np.zeros_like(x)  # a surge-only model: the track lies along the x (east) axis
-    return Track(t_s=t, x_east_m=x, y_north_m=y, z_m=plan_depth_z_m(doc))
+    z_points = None
+    if "depth_m" in states:  # a vehicle with a depth state (abe_3d): z = -depth per point
+        z_points = -finite_series(document_series(states["depth_m"], "trajectory.states.depth_m", t.size),
+                                  "trajectory.states.depth_m")
+    return Track(t_s=t, x_east_m=x, y_north_m=y, z_m=plan_depth_z_m(doc), z_points_m=z_points)
 
 
 def plan_origin(doc: dict[str, Any]) -> tuple[float, float] | None:

@@ -30,7 +30,8 @@ def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
     ModelInputError on ``origin``; the CSV export carries the local metres.
 
     With a known depth ``z_m`` each position gets a third element, z in metres (up
-    positive, negative below the sea surface; RFC 7946 calls it altitude or elevation).
+    positive, negative below the sea surface; RFC 7946 calls it altitude or elevation); a
+    plan with a depth state (abe_3d) gives each position its own planned z = -depth.
 
     Properties: ``times_s`` (plan time of each position, s; as many as positions), with a
     ``start_time`` also ``start_time`` (ISO 8601, the wall-clock time of t = 0 s) and
@@ -45,8 +46,9 @@ def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
                                               "export has the local metres)")
     lon, lat = to_lonlat(track, origin)
     cols = [lon, lat]
-    if track.z_m is not None:
-        cols.append(np.full(track.t_s.size, track.z_m))
+    z_series = track.z_series_m()  # the planned depth per point (z = -depth), or the constant z_m
+    if z_series is not None:
+        cols.append(z_series)
     coords = np.column_stack(cols).tolist()
     props: dict[str, Any] = {
         **plan_properties(doc),
@@ -54,6 +56,8 @@ def track_geojson(doc: dict[str, Any]) -> dict[str, Any]:
         "frame": doc.get("frame"),
         "origin": {"lat_deg": origin[0], "lon_deg": origin[1]},
         "z_m": track.z_m,
+        **({"z_per_point": "the planned depth of each position as z = -depth (m, up)"}
+           if track.z_points_m is not None else {}),
         "times_s": track.t_s.tolist(),
         "duration_s": float(track.t_s[-1] - track.t_s[0]),
         "length_m": path_length_m(track),

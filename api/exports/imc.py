@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from api.exports.common import path_length_m, plan_origin, plan_properties, plan_track, to_lonlat
 from api.exports.format import ExportFormat
 from models.errors import ModelInputError
@@ -27,8 +29,10 @@ def imc_follow_trajectory(doc: dict[str, Any], *, timeout_factor: float = 1.5) -
     Reference point: ``lat``/``lon`` (radians, as IMC wants) of the trajectory's first
     point. Points are TrajectoryPoint messages with offsets from that point in IMC's
     north/east/down frame: ``x`` = north = y_north_m - y0, ``y`` = east = x_east_m - x0
-    (the axes swap from tidepath's east/north), ``z`` = down offset = 0 (tidepath plans are
-    planar at a constant depth, which is the maneuver's ``z``). The offsets are the plan
+    (the axes swap from tidepath's east/north), ``z`` = down offset = 0 for a planar plan (at
+    a constant depth, which is the maneuver's ``z``); for a plan with a depth state (abe_3d)
+    the maneuver's ``z`` is the first point's depth and each point's ``z`` its planned depth
+    minus that (down positive). The offsets are the plan
     frame's metres; DUNE displaces them from the start lat/lon on WGS-84, which differs
     from the plan frame's projection about its origin by a relative scale ~ tan(lat) dlat,
     about 1e-4 over 1 km at mid latitudes (0.1 m).
@@ -63,9 +67,13 @@ def imc_follow_trajectory(doc: dict[str, Any], *, timeout_factor: float = 1.5) -
     t_rel_s = track.t_s - track.t_s[0]
     duration_s = float(t_rel_s[-1])
     depth_m = None if track.z_m is None else -track.z_m
+    down_m = np.zeros(track.t_s.size)
+    if track.z_points_m is not None:  # a plan with a depth state: the first point's depth, then down offsets
+        depth_m = float(-track.z_points_m[0])
+        down_m = -(track.z_points_m - track.z_points_m[0])
     points = [{"abbrev": "TrajectoryPoint", "mgid": IMC_TRAJECTORY_POINT_ID,
-               "x": float(n), "y": float(e), "z": 0.0, "t": float(t)}
-              for n, e, t in zip(north_m, east_m, t_rel_s, strict=True)]
+               "x": float(n), "y": float(e), "z": float(dz), "t": float(t)}
+              for n, e, dz, t in zip(north_m, east_m, down_m, t_rel_s, strict=True)]
     return {
         "abbrev": "FollowTrajectory",
         "mgid": IMC_FOLLOW_TRAJECTORY_ID,

@@ -110,7 +110,10 @@ def qgc_plan(doc: dict[str, Any], *, max_waypoints: int = 100, tolerance_m: floa
     altitude relative to home, and home is on the surface above the start), params
     [hold 0 s, acceptance radius, pass radius 0 m, yaw null (NaN: the autopilot chooses),
     lat deg, lon deg, alt m], with alt = z_m (negative below the surface, the way ArduSub
-    reads depth from relative altitudes) or 0 when the plan states no depth. ``doJumpId``
+    reads depth from relative altitudes) or 0 when the plan states no depth; a plan with a
+    depth state (abe_3d) gives each waypoint its planned z = -depth, and its waypoints keep
+    the corners of the depth profile as well as those of the horizontal track (the union of
+    both decimations, each with half of ``max_waypoints``). ``doJumpId``
     numbers items from 1. ``cruiseSpeed`` and ``hoverSpeed``: the mean speed over ground.
 
     The plan's time law (when to be where) does not survive: QGC waypoints carry no
@@ -126,17 +129,25 @@ def qgc_plan(doc: dict[str, Any], *, max_waypoints: int = 100, tolerance_m: floa
                                               "longitude; give the mission an origin (lat_deg, lon_deg)")
     if not (math.isfinite(acceptance_radius_m) and acceptance_radius_m > 0):
         raise ModelInputError("acceptance_radius_m", acceptance_radius_m, "must be > 0 m")
-    idx, deviation_m = decimate_path(track.x_east_m, track.y_north_m, max_points=max_waypoints,
-                                     tolerance_m=tolerance_m)
+    z_series = track.z_series_m()
+    depth_deviation_m = None
+    budget = max_waypoints if track.z_points_m is None else max(2, max_waypoints // 2)
+    idx, deviation_m = decimate_path(track.x_east_m, track.y_north_m, max_points=budget, tolerance_m=tolerance_m)
+    if track.z_points_m is not None:
+        # a plan with a depth state: keep the depth profile's corners too (RDP on the profile z
+        # against the distance along the track), half the budget each, so the union fits it
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(track.x_east_m), np.diff(track.y_north_m)))])
+        idx_z, depth_deviation_m = decimate_path(along, track.z_points_m, max_points=budget, tolerance_m=tolerance_m)
+        idx = sorted(set(idx) | set(idx_z))
     lon, lat = to_lonlat(track, origin)
-    alt_m = track.z_m if track.z_m is not None else 0.0
+    alt_m = z_series if z_series is not None else np.zeros(track.t_s.size)
     items = [{
         "type": "SimpleItem",
         "autoContinue": True,
         "command": MAV_CMD_NAV_WAYPOINT,
         "doJumpId": j + 1,
         "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        "params": [0.0, float(acceptance_radius_m), 0.0, None, float(lat[i]), float(lon[i]), float(alt_m)],
+        "params": [0.0, float(acceptance_radius_m), 0.0, None, float(lat[i]), float(lon[i]), float(alt_m[i])],
     } for j, i in enumerate(idx)]
     duration_s = float(track.t_s[-1] - track.t_s[0])
     speed_m_s = path_length_m(track) / duration_s if duration_s > 0 else 0.0
@@ -166,7 +177,9 @@ def qgc_plan(doc: dict[str, Any], *, max_waypoints: int = 100, tolerance_m: floa
                 "waypoints": len(idx),
                 "sample_indices": idx,
             },
-            "altitude": "frame 3, relative to home on the surface: alt = z_m (negative below the surface)",
+            "altitude": "frame 3, relative to home on the surface: alt = z_m (negative below the surface)"
+            + ("; per waypoint its planned z = -depth" if track.z_points_m is not None else ""),
+            **({"depth_profile_deviation_m": depth_deviation_m} if depth_deviation_m is not None else {}),
         },
     }
 

@@ -21,6 +21,7 @@ from missions.build import build_ocp
 from missions.datafiles import resolve_data_path
 from missions.document import Mission
 from missions.loader import mission_to_dict, parse_mission
+from missions.parts import depth_report
 from missions.schema import GriddedCurrentSpec, SizeLimits, check_limits
 from models.currents import field_from_spec
 from models.errors import ModelInputError
@@ -120,6 +121,11 @@ def _document(result: PlanResult, ocp: OCP, mission: Any, built: Any, method: st
     land = ocp.constraints.land
     if land is not None:
         doc["land"] = land_document(land)
+    depth = depth_report(ocp, result.trajectory, getattr(built, "depth_legs", None) or [])
+    if depth is not None:  # a vehicle with depth: heave energy, altitude profile, passive legs
+        doc["depth"] = depth
+        if "altitude" in depth:
+            doc["altitude"] = depth["altitude"]
     return doc
 
 

@@ -89,6 +89,52 @@ class LandSpec(SchemaModel):
     """Least distance (m) between the plan and land or shallow seabed."""
 
 
+class DepthSpec(SchemaModel):
+    """Depth for a vehicle with a depth state (abe_3d; docs/depth.md §4). Depths in m, positive
+    down (the plan frame's z is -depth). Start and goal default to the mission's ``depth_m``."""
+
+    start_m: float | None = Field(default=None, ge=0, le=11000)
+    goal_m: float | None = Field(default=None, ge=0, le=11000)
+    band_m: tuple[float, float] | None = None
+    """[shallowest, deepest] depth (m) along the whole path: bounds on the depth state."""
+    descent: bool = False
+    """Add the passive descent on the descent weight from the surface to the start depth
+    ([W91]: thrusters idle, the weight's pull against the heave drag); its time is reported."""
+    ascent: bool = False
+    """Add the passive ascent from the goal depth to the surface after dropping the ascent weight."""
+
+    @model_validator(mode="after")
+    def _check(self) -> DepthSpec:
+        p: list[Problem] = []
+        if self.band_m is not None:
+            lo, hi = self.band_m
+            if not 0 <= lo <= hi:
+                p.append(("band_m", list(self.band_m), f"[{lo:g}, {hi:g}]: need 0 <= shallowest <= deepest (m)"))
+            for name in ("start_m", "goal_m"):
+                v = getattr(self, name)
+                if v is not None and not lo <= v <= hi:
+                    p.append((name, v, f"{v:g} m lies outside band_m [{lo:g}, {hi:g}] m"))
+        raise_problems(p)
+        return self
+
+
+class AltitudeSpec(SchemaModel):
+    """Hold the altitude above the seabed within a band along the path (docs/depth.md §3): the
+    seabed of a GEBCO-style grid (``elevation`` m, positive up) as a smooth B-spline of (x, y)."""
+
+    bathymetry: BathymetrySpec
+    """The seabed grid (its ``clearance_m`` is not used here: the band is the clearance)."""
+    band_m: tuple[float, float]
+    """[lowest, highest] altitude above the seabed (m), e.g. [18, 22] for 20 +/- 2 m photography."""
+
+    @model_validator(mode="after")
+    def _check(self) -> AltitudeSpec:
+        lo, hi = self.band_m
+        if not 0 <= lo <= hi:
+            raise_problems([("band_m", list(self.band_m), f"[{lo:g}, {hi:g}]: need 0 <= lowest <= highest (m)")])
+        return self
+
+
 class LimitsSpec(SchemaModel):
     """Path limits; they tighten the model's own bounds, never loosen them."""
 
@@ -104,6 +150,10 @@ class LimitsSpec(SchemaModel):
     keep_out: list[KeepOutSpec] = Field(default_factory=list)
     operating_area: OperatingAreaSpec | None = None
     land: LandSpec | None = None
+    depth: DepthSpec | None = None
+    """Start, goal and band of the depth, and the passive descent and ascent (vehicles with depth)."""
+    altitude: AltitudeSpec | None = None
+    """An altitude band above a bathymetry grid (vehicles with depth)."""
 
     @model_validator(mode="after")
     def _check(self) -> LimitsSpec:

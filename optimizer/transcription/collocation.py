@@ -30,7 +30,7 @@ from models.base import POWER_TERMS
 from models.errors import ModelInputError
 from models.trajectory import Trajectory
 from optimizer.guess import Guess, guess_phase_durations, phase_duration_guesses
-from optimizer.problem import OCP, KeepOutCircle, KeepOutPolygon, halfplanes
+from optimizer.problem import OCP, KeepOutCircle, KeepOutPolygon, depth_index, halfplanes
 from optimizer.result import IPOPT_STATUS, PlanResult, SolverStats
 
 Scheme = Literal["radau", "legendre"]
@@ -147,6 +147,7 @@ def structure_key(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ..
         c.max_power_W is not None, c.max_speed_m_s is not None, c.min_turn_radius_m is not None,
         sum(isinstance(k, KeepOutCircle) for k in c.keep_out), polys, area, eff,
         c.land.key() if c.land is not None else None,
+        c.altitude.key() if c.altitude is not None else None,
         s.polygon_smoothing_m, s.tol, s.acceptable_tol, s.max_iter, s.max_wall_time_s, s.print_level,
         s.linear_solver, s.mu_strategy, s.mu_init, s.warm_mu_init, s.ipopt_extra,
     )
@@ -215,7 +216,8 @@ class BuiltCollocation:
         L.defect_rows = [[k * ng_k + r for r in rows["defect"]] for k in range(K)]
         L.continuity_rows = [k * ng_k + rows["continuity"][0] for k in range(K)]
         L.path_rows = {name: [k * ng_k + r for k in range(K) for r in rows[name]]
-                       for name in ("power", "speed", "circle", "polygon", "area", "land", "turn", "control_ends")}
+                       for name in ("power", "speed", "circle", "polygon", "area", "land", "altitude", "turn",
+                                    "control_ends")}
         n_w = nx + K * nb + NP
         L.t_index = nx + K * nb
         self._running = []
@@ -512,7 +514,7 @@ class BuiltCollocation:
             return row
 
         rows: dict[str, list[int]] = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [],
-                                      "turn": [],
+                                      "altitude": [], "turn": [],
                                       "control_ends": [], "defect": [], "continuity": []}
         Lr = _Rows(rows)
         Xs = [z[j * nx:(j + 1) * nx] for j in range(d + 1)]
@@ -660,6 +662,11 @@ class BuiltCollocation:
             # that verification checks (docs/models.md §6.9: at most 0.033 pixel; 0.05 kept)
             d = land.obstacle.casadi_function()(pos)
             L.path_rows["land"].append(add_g(d, land.margin_m + LAND_SPLINE_PAD * land.obstacle.pixel_m, ca.inf))
+        alt = ocp.constraints.altitude
+        if alt is not None:
+            # altitude above the seabed spline, seabed_depth(x, y) - depth, in the band (docs/depth.md §3)
+            altitude = alt.seabed.casadi_function()(pos) - x[depth_index(m)]
+            L.path_rows.setdefault("altitude", []).append(add_g(altitude, alt.min_m, alt.max_m))
 
     # -- evaluation helpers ----------------------------------------------------------------
     def _build_eval_functions(self, ocp: OCP, fn: Any, eff_mask: np.ndarray) -> None:
@@ -1002,7 +1009,8 @@ def _build_loop(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ...]
     J = 0
     lbg: list[float] = []
     ubg: list[float] = []
-    L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [], "turn": [],
+    L.path_rows = {"power": [], "speed": [], "circle": [], "polygon": [], "area": [], "land": [], "altitude": [],
+                   "turn": [],
                    "control_ends": []}
 
     def add_g(expr: Any, lo: float, hi: float) -> int:
