@@ -19,6 +19,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from api.cli_compare import register as register_compare
 from api.parsing import parse_current, parse_number, parse_pairs, parse_schedule, parse_value
 from api.service import (
     MissionValidationError,
@@ -601,6 +602,9 @@ def bench(quick: Annotated[bool, typer.Option("--quick", help="reduced set, unde
     """Run the benchmark suite (writes benchmarks/results/<date>-<host>.json and .md)."""
     from benchmarks.run import main as run_bench
     run_bench(["--quick"] if quick else [])
+
+
+register_compare(app)  # tidepath compare (api/cli_compare.py)
 
 
 def main() -> None:

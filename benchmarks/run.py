@@ -34,6 +34,7 @@ CASES: tuple[tuple[str, str], ...] = (
     ("10 NLP build and solve cost", "benchmarks.bench_build"),
     ("12 API throughput and latency at 30 clients", "benchmarks.bench_api"),
     ("14 batch on Dask: scaling, overhead, cache", "benchmarks.bench_batch"),
+    ("15 savings against today's planners in strong currents", "benchmarks.bench_savings"),
 )
 REQUIRED = ("case", "method")
 

@@ -158,6 +158,12 @@ def _cross_field_problems(m: Mission) -> Iterable[Problem]:
         if area is not None and not area.contains(pt):
             yield (path, list(pt), f"{format_value(list(pt))} lies outside limits.operating_area "
                                    f"(or closer than margin_m {area.margin_m:g} m to its edge)")
+    # -- a free departure is a transit's (the other geometries would ignore it)
+    window = getattr(m.timing, "departure_window_s", None) if m.timing is not None else None
+    if window is not None and gname != "transit":
+        yield ("timing.departure_window_s", list(window),
+               f"is for transits (the planner searches one straight start-to-goal plan over the window); "
+               f"a {gname} leaves at t = 0")
     # -- depth and altitude
     if m.depth_m is not None and m.altitude_m is not None:
         yield ("altitude_m", m.altitude_m, "give depth_m or altitude_m, not both")

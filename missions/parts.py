@@ -163,6 +163,9 @@ def _check_time_coverage(mission: Mission, spec: GriddedCurrentSpec, grid: Gridd
     end = mission.duration_bound_s
     if end is None:
         end = mission.geometry.duration_estimate_s()
+    window = getattr(mission.timing, "departure_window_s", None) if mission.timing is not None else None
+    if window is not None and end is not None:
+        end = float(window[1]) + end  # the latest departure's arrival
     ref = grid.source.get("time_reference") if grid.source else None
     t0, t1 = span
     where = f" (t = 0 is {ref})" if ref else ""

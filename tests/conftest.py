@@ -174,6 +174,15 @@ class FakeService:
         doc = fake_document(goal, d, t0_s=time_s, start=(state.get("x_m", 0.0), state.get("y_m", 0.0)))
         return SimpleNamespace(document=doc, result=("result", id(planner)), ocp=None, goal=goal, duration_s=d)
 
+    def compare_mission(self, data: dict[str, Any], *, planner: Any, data_dir: Path, quick: bool = False) -> Any:
+        """A comparison-shaped dict (schema tidepath.compare/1) with one optimum and one baseline row."""
+        self._wait_gate()
+        g = data["geometry"]["goal"]
+        return {"schema": "tidepath.compare/1", "quick": quick,
+                "rows": [{"name": "optimum", "energy_J": 100.0, "saving_pct": None},
+                         {"name": "crabbed_constant_speed", "energy_J": 125.0, "saving_pct": 20.0}],
+                "goal_m": [g["x_m"], g["y_m"]]}
+
     def vehicle_catalog(self) -> list[dict[str, Any]]:
         return [{"id": v, "summary": f"the {v}", "source": "fake", "parameters": []} for v in self.VEHICLES]
 

@@ -34,6 +34,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from api.http.batches import BatchManager, batch_router
 from api.http.jobs import JobManager, WorkerPool, internal_error, jsonable
 from api.http.routes import ApiError, AppContext, router
+from api.http.routes_compare import router as compare_router
 from api.http.schemas import ERR_BODY, ERR_TOO_LARGE
 from api.http.settings import Settings
 from api.http.store import PlanStore
@@ -255,6 +256,7 @@ def create_app(settings: Settings | None = None, service: Any = None, *, dask_sc
     _install_handlers(app)
     app.include_router(router)
     app.include_router(batch_router)
+    app.include_router(compare_router)
     _install_docs(app)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     return app

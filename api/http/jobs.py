@@ -164,7 +164,7 @@ def _child_main(conn: Any, outcome_cache: int, report_progress: bool) -> None:
             return
         try:
             out = run_task(service, task, planner, relay if report_progress else None, outcomes)
-            payload = {"report": out} if task.kind == "track" else {"document": out.document}
+            payload = {"report": out} if task.kind in ("track", "compare") else {"document": out.document}
             conn.send(("done", payload))
         except (ModelInputError, ValidationError) as exc:
             conn.send(("input_error", input_error(exc)))
@@ -504,7 +504,7 @@ class JobManager:
         return job
 
     def run_plain(self, task: SolveTask, *, prefer: int | None = None) -> concurrent.futures.Future[Any]:
-        """Run a task whose result is returned, not stored (a track report); raises PoolBusyError.
+        """Run a task whose result is returned, not stored (a track report, a comparison); raises PoolBusyError.
         The future raises ModelInputError/ValidationError (thread lanes) or TaskFailedError."""
         def call(worker: Any) -> Any:
             if isinstance(worker, LaneProcess):

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-TaskKind = Literal["plan", "replan", "track"]
+TaskKind = Literal["plan", "replan", "track", "compare"]
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,8 @@ def run_task(service: Any, task: SolveTask, planner: Any, progress: Callable[[in
              outcomes: OutcomeCache) -> Any:
     """Carry out ``task`` with ``service`` (api.service or an adapter with the same functions).
 
-    Returns the outcome (with ``.document``) for plan and replan, the report dict for track.
+    Returns the outcome (with ``.document``) for plan and replan, the report dict for track, the
+    comparison dict for compare.
     Input errors propagate as the service raises them (ModelInputError / ValidationError)."""
     kw = task.kwargs
     if task.kind == "plan":
@@ -82,4 +83,7 @@ def run_task(service: Any, task: SolveTask, planner: Any, progress: Callable[[in
             outcome = service.plan_mission(kw["previous_document"]["mission"], planner=planner,
                                            data_dir=kw["data_dir"])
         return track_plan(outcome, None, kw.get("truth"), kw.get("settings"), planner=planner)
+    if task.kind == "compare":
+        return service.compare_mission(kw["mission"], planner=planner, data_dir=kw["data_dir"],
+                                       quick=bool(kw.get("quick")))
     raise ValueError(f"unknown task kind {task.kind!r}")

@@ -13,6 +13,7 @@ inputs and outputs pickle, so it runs in worker processes.
 - :mod:`api.service.thrusters` - the thruster study.
 """
 
+from api.service.compare import compare_mission
 from api.service.documents import PLAN_SCHEMA, mission_json_schema, plan_document
 from api.service.planning import (
     OBJECTIVES,
@@ -47,6 +48,7 @@ __all__ = [
     "check_data",
     "check_size",
     "check_value_count",
+    "compare_mission",
     "compare_thrusters",
     "default_limits",
     "library_dir",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from missions.geometries.base import GeometryBuild, GeometrySpec
 from missions.parts import (
@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from missions.document import Mission
     from models.base import DynamicsModel
     from models.currents import CurrentField
+    from optimizer.planner import Planner, PlanOptions
+    from optimizer.result import PlanResult
 
 
 class TransitGeometry(GeometrySpec):
@@ -45,6 +47,19 @@ class TransitGeometry(GeometrySpec):
     def build(self, mission: Mission, model: DynamicsModel, current: CurrentField | None,
               notes: list[str]) -> GeometryBuild:
         return GeometryBuild(endpoint_parts(mission, self.goal, model, current, notes))
+
+    def plan(self, built: Any, planner: Planner, options: PlanOptions) -> PlanResult:
+        """One OCP solve; with ``timing.departure_window_s`` the best departure in the window
+        (optimizer/departure.py), the search's record in the plan's ``stats.extra["departure"]``."""
+        timing = built.mission.timing
+        window = getattr(timing, "departure_window_s", None) if timing is not None else None
+        if window is None:
+            return super().plan(built, planner, options)
+        from optimizer.departure import plan_departure
+
+        search = plan_departure(planner, built.ocp, window, options, guess=built.guess_hint)
+        search.result.stats.extra["departure"] = search.as_dict()
+        return search.result
 
 
 def endpoint_parts(mission: Mission, goal: GoalSpec, model: DynamicsModel, current: CurrentField | None,

@@ -13,13 +13,19 @@ from missions.schema.base import Problem, SchemaModel, bound_text, raise_problem
 
 class TimingSpec(SchemaModel):
     """fixed: ``duration_s``; free: within [``min_s``, ``max_s``] (``duration_s`` a guess);
-    deadline: free, at most ``deadline_s`` (``duration_s`` a guess)."""
+    deadline: free, at most ``deadline_s`` (``duration_s`` a guess).
+
+    ``departure_window_s: [t_lo, t_hi]`` (transits): the vehicle may leave at any time in the
+    window (s on the current's clock, t = 0 the mission's time reference); the planner picks the
+    best departure (optimizer/departure.py) and the durations above count from the departure.
+    """
 
     mode: Literal["fixed", "free", "deadline"] = "fixed"
     duration_s: float | None = Field(default=None, gt=0)
     min_s: float | None = Field(default=None, gt=0)
     max_s: float | None = Field(default=None, gt=0)
     deadline_s: float | None = Field(default=None, gt=0)
+    departure_window_s: tuple[float, float] | None = None
 
     @model_validator(mode="after")
     def _check(self) -> TimingSpec:
@@ -51,6 +57,12 @@ class TimingSpec(SchemaModel):
             if self.duration_s is not None and self.deadline_s is not None and self.duration_s > self.deadline_s:
                 p.append(("duration_s", self.duration_s,
                           bound_text(self.duration_s, "<=", self.deadline_s, "s") + " (deadline_s)"))
+        if self.departure_window_s is not None:
+            lo, hi = self.departure_window_s
+            if lo < 0:
+                p.append(("departure_window_s", [lo, hi], bound_text(lo, ">=", 0.0, "s") + " (t_lo)"))
+            if hi < lo:
+                p.append(("departure_window_s", [lo, hi], bound_text(hi, ">=", lo, "s") + " (t_hi >= t_lo)"))
         raise_problems(p)
         return self
 

@@ -5,6 +5,15 @@
 - :mod:`optimizer.baselines.bvp`: the indirect method, the PMP two-point boundary-value
   problem solved by ``scipy.integrate.solve_bvp`` (controls eliminated in closed form).
 - :mod:`optimizer.baselines.pmp`: the shared symbolic Pontryagin pieces.
+
+What today's planners do, against which the optimum's energy saving is reported (issue 15,
+docs/savings.md); import them from their modules:
+
+- :mod:`optimizer.baselines.crabbed`: (a) the waypoint behaviour at the best constant speed
+  through the water, heading crabbed against the current, and the shared re-simulation;
+- :mod:`optimizer.baselines.shaped`: (b) ruckig-shaped legs along the straight line;
+- :mod:`optimizer.baselines.savings`: the optimum, (a), (b) and (c) the time-optimal plan on
+  one footing, the savings and why they are small.
 """
 
 from optimizer.baselines.bvp import HamiltonianBVP, build_hamiltonian_bvp, solve_bvp_pmp, straight_line_guess

@@ -1,0 +1,31 @@
+# Written by make_strong_missions.py (issue 15 savings cases; docs/savings.md): edit that script, not this file.
+schema_version: '1'
+name: strong_explorer100_gyre_50
+description: explorer100 2000 m transit east through a double gyre across the path,
+  peak 1.11 m/s = 50 % of its top speed, deadline 2702.7 s, energy objective (issue
+  15 savings case).
+vehicle:
+  id: explorer100
+current:
+  kind: double_gyre
+  amplitude_m_s: 0.353323974
+  length_m: 1250.0
+  epsilon: 0.1
+  x0_m: -250.0
+  y0_m: -375.0
+start:
+  x_m: 0.0
+  y_m: 0.0
+  heading_deg: 0.0
+timing:
+  mode: deadline
+  deadline_s: 2702.7
+  duration_s: 1621.6
+objective:
+  kind: energy
+geometry:
+  type: transit
+  goal:
+    x_m: 2000.0
+    y_m: 0.0
+    rest: false

@@ -1,0 +1,32 @@
+# Written by make_strong_missions.py (issue 15 savings cases; docs/savings.md): edit that script, not this file.
+schema_version: '1'
+name: strong_muv_eddy_100
+description: muv 200 m transit east through a Lamb-Oseen eddy drifting north across
+  the path, peak 0.35 m/s = 100 % of its top speed, deadline 1714.3 s, energy objective
+  (issue 15 savings case).
+vehicle:
+  id: muv
+current:
+  kind: drifting_vortex
+  x_m: 100.0
+  y_m: -50.0
+  core_radius_m: 33.333333333333336
+  peak_speed_m_s: 0.35
+  drift_east_m_s: 0.0
+  drift_north_m_s: 0.035
+start:
+  x_m: 0.0
+  y_m: 0.0
+  heading_deg: 0.0
+timing:
+  mode: deadline
+  deadline_s: 1714.3
+  duration_s: 1028.6
+objective:
+  kind: energy
+geometry:
+  type: transit
+  goal:
+    x_m: 200.0
+    y_m: 0.0
+    rest: true
