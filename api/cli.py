@@ -497,7 +497,7 @@ def _batch_lines(doc: dict[str, Any]) -> str:
              f"  NLP cache: {cache.get('hits', 0)}/{cache.get('lookups', 0)} lookups hit"
              + (f" ({rate:.0%})" if rate is not None else "")
              + f"; {cache.get('plans_reusing_a_built_nlp', 0)}/{cache.get('plans', 0)} plans reused a built NLP, "
-               f"on {len(cache.get('workers') or [])} workers"]
+               f"on {len(cache.get('workers') or [])} worker{'' if len(cache.get('workers') or []) == 1 else 's'}"]
     if doc.get("total_energy_J") is not None:
         lines.append(f"  total energy of the verified plans {doc['total_energy_J']:.1f} J")
     for r in doc["results"]:
