@@ -29,6 +29,7 @@ from matplotlib.patches import Circle, Polygon
 
 from api.exports.common import cumulative_energy_J, mission_geometry, plan_track
 from models.currents.base import CurrentField
+from models.currents.depth import planar_view
 from models.errors import ModelInputError
 
 FIGSIZE_IN = (12.0, 9.0)
@@ -65,6 +66,9 @@ def plan_figure(doc: dict[str, Any], *, current_field: CurrentField | None = Non
     track = plan_track(doc)
     traj = doc["trajectory"]
     units: dict[str, str] = traj.get("units") or {}
+    if current_field is not None and current_field.point_dims == 3:  # maps of a depth-varying current:
+        z = track.z_points_m                                        # at the plan's median depth
+        current_field = planar_view(current_field, float(np.median(-np.asarray(z))) if z is not None else 0.0)
     instants = _instants_s(current_field, track, _bbox(track, mission_geometry(doc))) if current_field else []
     n_right = 3 if track.z_points_m is None else 4  # a plan with a depth state gets a depth profile
     if instants:  # a current that changes over the plan: a row of maps at several instants

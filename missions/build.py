@@ -26,6 +26,7 @@ from missions.parts import (
     depth_state_name,
     grid_coverage_notes,
     mission_depth_m,
+    planar_current,
 )
 from missions.schema.endpoints import Origin
 from models.currents import GriddedCurrent
@@ -83,11 +84,12 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
     """
     notes: list[str] = []
     model = build_vehicle_model(mission)
-    current = build_current(mission, data_dir=data_dir, mission_dir=mission_dir)
+    read = build_current(mission, data_dir=data_dir, mission_dir=mission_dir)
+    current = planar_current(mission, model, read, notes)  # a 3-D current at the depth of a planar vehicle
     g = mission.geometry
     gb = g.build(mission, model, current, notes)
     parts = gb.parts
-    land, land_notes = build_land(mission, current, data_dir=data_dir, mission_dir=mission_dir)
+    land, land_notes = build_land(mission, read, data_dir=data_dir, mission_dir=mission_dir)
     notes.extend(land_notes)
     if land is not None:
         if model.position_index is None:
@@ -95,10 +97,10 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
                                                 f"needs a vehicle with a position; {model.id} has none")
         parts["constraints"] = replace(parts["constraints"], land=land)
         _check_legs_clear(gb.extra, land)
-    depth_notes, depth_legs = apply_depth(mission, model, current, parts, data_dir=data_dir, mission_dir=mission_dir)
+    depth_notes, depth_legs = apply_depth(mission, model, read, parts, data_dir=data_dir, mission_dir=mission_dir)
     notes.extend(depth_notes)
-    if isinstance(current, GriddedCurrent):
-        notes.extend(grid_coverage_notes(current, parts))
+    if isinstance(read, GriddedCurrent):
+        notes.extend(grid_coverage_notes(read, parts))
     depth = mission_depth_m(mission)
     if depth is None and (mission.altitude_m is not None or g.altitude_hint_m()):
         notes.append("z unknown: the mission gives an altitude but no depth (exports carry no z)")

@@ -121,7 +121,8 @@ def build_current(mission: Mission, *, data_dir: str | Path,
     if isinstance(spec, AnalyticCurrentSpec):
         return field_from_spec(spec.spec())
     path = resolve_data_path(spec.path, mission_dir=mission_dir, data_dir=data_dir)
-    kwargs: dict[str, Any] = {"depth_m": spec.depth_m, "fill_nan": spec.fill_nan, "parametric": spec.parametric,
+    kwargs: dict[str, Any] = {"depth_m": spec.depth_m, "depth_axis": spec.depth_axis, "fill_nan": spec.fill_nan,
+                              "parametric": spec.parametric,
                               "east_variable": spec.east_variable, "north_variable": spec.north_variable,
                               "region_m": mission_region_m(mission)}
     ref = spec.time_reference
@@ -153,6 +154,27 @@ def build_current(mission: Mission, *, data_dir: str | Path,
                                             f"({type(exc).__name__}: {reason})") from exc
     _check_time_coverage(mission, spec, grid)
     return grid
+
+
+def planar_current(mission: Mission, model: DynamicsModel, current: CurrentField | None,
+                   notes: list[str]) -> CurrentField | None:
+    """The current as the vehicle sees it: a field that varies with depth is read at the mission's
+    depth by a planar vehicle (whose depth only labels the exports); unchanged otherwise."""
+    if current is None or current.point_dims == 2 or depth_state_name(model) is not None:
+        return current
+    from models.currents.depth import AtDepth
+
+    depth = mission_depth_m(mission)
+    if depth is None:
+        raise MissionValidationError.single(
+            "depth_m", None, f"is required: the current varies with depth and {model.id} is planar (give the depth "
+                             "it runs at, or plan with a vehicle with a depth state, abe_3d)")
+    try:
+        field = AtDepth(current, depth)
+    except ModelInputError as exc:
+        raise MissionValidationError.single("depth_m", depth, f"{format_value(depth)} {exc.expected}") from exc
+    notes.append(f"the current varies with depth; {model.id} is planar, so it is read at the mission depth {depth:g} m")
+    return field
 
 
 def _check_time_coverage(mission: Mission, spec: GriddedCurrentSpec, grid: GriddedCurrent) -> None:
@@ -496,6 +518,14 @@ def apply_depth(mission: Mission, model: DynamicsModel, current: CurrentField | 
         parts["constraints"] = dataclasses.replace(parts["constraints"], altitude=AltitudeBand(seabed, lo, hi))
         notes.append(f"altitude held in [{lo:g}, {hi:g}] m above {seabed.label} (a cubic B-spline of the "
                      f"{len(seabed.x_m)} x {len(seabed.y_m)} grid)")
+    if spec is not None and spec.choose:
+        # free start and goal depths within the band (the state bounds below); the guess picks the
+        # band's cheapest constant depth (depth_guess)
+        lo, hi = spec.band_m  # type: ignore[misc]
+        c = parts["constraints"]
+        parts["constraints"] = dataclasses.replace(c, state_bounds={**c.state_bounds, name: (float(lo), float(hi))})
+        notes.append(f"depth chosen by the planner within [{lo:g}, {hi:g}] m (start and goal depths free)")
+        return notes, []
     start = spec.start_m if spec is not None and spec.start_m is not None else mission_depth_m(mission)
     goal = spec.goal_m if spec is not None and spec.goal_m is not None else None
     if seabed is not None:
@@ -553,10 +583,13 @@ def depth_guess(ocp: Any) -> Any:
         return g
     i = m.state_index(name)
     s = (g.t_s - g.t_s[0]) / max(g.t_s[-1] - g.t_s[0], 1e-9)
+    free = name not in ocp.initial.values and name not in ocp.final.values
     d0, d1 = ocp.initial.values.get(name, 0.0), ocp.final.values.get(name, ocp.initial.values.get(name, 0.0))
+    if free:  # limits.depth.choose: start from the band's cheapest constant depth
+        d0 = d1 = cheapest_constant_depth_m(ocp, g)
     depth = d0 + (d1 - d0) * s
     alt = ocp.constraints.altitude
-    if alt is not None and m.position_index is not None:
+    if alt is not None and m.position_index is not None and not free:
         ix, iy = m.position_index
         follow = alt.seabed.depth_at(np.column_stack([g.x[:, ix], g.x[:, iy]])) - 0.5 * (alt.min_m + alt.max_m)
         depth = follow + (d0 - follow[0]) * (1 - s) + (d1 - follow[-1]) * s
@@ -567,6 +600,38 @@ def depth_guess(ocp: Any) -> Any:
         x[:, m.state_index(heave)] = -np.gradient(depth, g.t_s)
     x_lb, x_ub, _, _ = ocp.bounds()
     return Guess(g.t_s, np.clip(x, x_lb, x_ub), g.u, g.duration_s, g.phase_durations_s)
+
+
+CANDIDATE_DEPTHS = 41
+"""Constant depths of the band compared by :func:`cheapest_constant_depth_m`."""
+
+
+def cheapest_constant_depth_m(ocp: Any, guess: Any) -> float:
+    """The depth of the band (the depth state's bounds) where the guess's path costs least to fly,
+    by a cheap estimate: the mean cube of the water speed needed to follow the guess's ground
+    track in the current at that depth (drag power grows with the cube of the speed through the
+    water; the hotel is the same at every depth). Why: the NLP is not convex in depth, and a
+    subsurface jet several widths from the band's middle gives IPOPT no gradient to find it."""
+    m = ocp.model
+    name = depth_state_name(m)
+    i = m.state_index(name or "depth")
+    x_lb, x_ub, _, _ = ocp.bounds()
+    lo, hi = float(x_lb[i]), float(x_ub[i])
+    hi = hi if np.isfinite(hi) else lo + 100.0
+    cur = ocp.current
+    if cur is None or cur.point_dims == 2 or m.position_index is None or hi <= lo:
+        return 0.5 * (lo + hi)
+    ix, iy = m.position_index
+    t = np.asarray(guess.t_s, float)
+    xy = np.vstack([guess.x[:, ix], guess.x[:, iy]])
+    ground = np.vstack([np.gradient(xy[0], t), np.gradient(xy[1], t)]) if len(t) > 1 else np.zeros_like(xy)
+    best, best_cost = lo, np.inf
+    for d in np.linspace(lo, hi, CANDIDATE_DEPTHS):
+        c = cur.velocity(np.vstack([xy, np.full((1, xy.shape[1]), d)]), t)
+        cost = float(np.mean(np.hypot(*(ground - c)) ** 3))
+        if cost < best_cost - 1e-15:
+            best, best_cost = float(d), cost
+    return best
 
 
 def depth_report(ocp: Any, trajectory: Any, legs: Sequence[PassiveVerticalLeg] = ()) -> dict[str, Any] | None:

@@ -131,6 +131,24 @@ class DynamicsModel:
         py = x[iy] if iy is not None else np.zeros(shape)
         return np.stack([px, py])
 
+    def current_point(self, x: Any, current: Any) -> Any:
+        """Where ``current`` is read for state x: (x_east_m, y_north_m), plus the depth (m,
+        positive down) when the field varies with depth (``current.point_dims == 3``); symbolic
+        or numeric like :meth:`position_of`. A depth-varying field needs a depth state
+        (``options["depth_state"]``): a planar model reads such a field at a fixed depth instead
+        (``models.currents.AtDepth``, applied where missions are built)."""
+        p = self.position_of(x)
+        if current is None or current.point_dims == 2:
+            return p
+        name = self.options.get("depth_state")
+        if not isinstance(name, str):
+            raise ModelInputError("current", current.kind,
+                                  f"varies with depth; {self.id} has no depth state: read it at one depth (AtDepth)")
+        i = self.state_index(name)
+        if isinstance(x, ca.SX | ca.MX):
+            return ca.vertcat(p, x[i])
+        return np.concatenate([p, np.asarray(x, dtype=float)[i][None]], axis=0)
+
     def describe(self) -> dict[str, Any]:
         """Plain-data description: signals, bounds and parameters with provenance."""
         def sig(s: Signal, lb: float | None = None, ub: float | None = None) -> dict[str, Any]:

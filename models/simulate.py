@@ -89,7 +89,7 @@ def _compile(model: DynamicsModel, current: CurrentField | None, substeps: int) 
     p = ca.SX.sym("p", pvec.size)
     t = ca.SX.sym("t")
     x = z[:nx]
-    v_c = fn(model.position_of(x), t, p) if fn is not None else ca.DM.zeros(2, 1)
+    v_c = fn(model.current_point(x, current), t, p) if fn is not None else ca.DM.zeros(2, 1)
     zdot = ca.vertcat(model.dynamics(x, uu, v_c), model.power(x, uu, v_c))
     rhs = ca.Function("rhs_aug", [z, uu, p, t], [zdot])
     u0, um, u1, h = ca.SX.sym("u0", nu), ca.SX.sym("um", nu), ca.SX.sym("u1", nu), ca.SX.sym("h")
@@ -190,7 +190,7 @@ def _cvodes(model: DynamicsModel, current: CurrentField | None, rtol: float, ato
     uu, fp, t0, h = pp[: model.nu], pp[model.nu : model.nu + pvec.size], pp[-2], pp[-1]
     x = z[: model.nx]
     tt = t0 + tau * h
-    v_c = fn(model.position_of(x), tt, fp) if fn is not None else ca.DM.zeros(2, 1)
+    v_c = fn(model.current_point(x, current), tt, fp) if fn is not None else ca.DM.zeros(2, 1)
     zdot = h * ca.vertcat(model.dynamics(x, uu, v_c), model.power(x, uu, v_c))
     dae = {"x": z, "p": pp, "t": tau, "ode": zdot}
     return ca.integrator("sim", "cvodes", dae, 0.0, 1.0,
@@ -205,7 +205,7 @@ def _assemble(
     x = z[:, :nx]
     fn, pvec = _field_parts(model, current)
     if fn is not None:
-        pos = model.position_of(x.T)
+        pos = model.current_point(x.T, current)
         vc = np.asarray(fn.map(len(t))(pos, t.reshape(1, -1), np.tile(pvec.reshape(-1, 1), (1, len(t)))))
     else:
         vc = np.zeros((2, len(t)))

@@ -69,7 +69,7 @@ class ResimulationChecker:
         Um = ca.reshape(U, m.nu, built.d)
         u = ca.mtimes(Um, ca.vertcat(*basis))
         t = t0 + dur * tau
-        vc = fn(m.position_of(x), t, fp) if fn is not None else ca.DM.zeros(2, 1)
+        vc = fn(m.current_point(x, ocp.current), t, fp) if fn is not None else ca.DM.zeros(2, 1)
         dae = {"x": x, "p": ca.vertcat(U, t0, dur, fp), "t": tau, "ode": dur * m.dynamics(x, u, vc)}
         self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, 1.0,
                                         {"reltol": rtol, "abstol": atol, "max_num_steps": 200000})

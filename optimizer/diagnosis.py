@@ -98,7 +98,7 @@ def check_reachability(ocp: OCP, v_max: float | None) -> Reachability:
         return Reachability(True, "reachable in still water", v_max)
     ts = ocp.t0_s + np.linspace(0.0, T, 9)
     pts = p0[:, None] + (p1 - p0)[:, None] * np.linspace(0.0, 1.0, 9)[None, :]
-    samples = np.concatenate([cur.velocity(pts, t) for t in ts], axis=1)
+    samples = np.concatenate([cur.velocity(q, t) for q in _sample_points(ocp, pts) for t in ts], axis=1)
     uniform = np.allclose(samples, samples[:, :1], atol=1e-9)
     if uniform:
         c = samples[:, 0]
@@ -120,6 +120,22 @@ def check_reachability(ocp: OCP, v_max: float | None) -> Reachability:
         return Reachability(False, f"the goal is {dist:.1f} m away but at most ({vmax:.3g} + {c_max:.3g}) m/s x "
                             f"{T:g} s = {(vmax + c_max) * T:.1f} m can be covered", v_max)
     return Reachability(True, "not excluded by the speed bound", v_max)
+
+
+def _sample_points(ocp: OCP, pts: np.ndarray) -> list[np.ndarray]:
+    """The points (2, N) to sample the current at; for a field that varies with depth, the same
+    points at the start and goal depths and the depth state's finite bounds (rows x, y, depth)."""
+    cur, m = ocp.current, ocp.model
+    if cur is None or cur.point_dims == 2:
+        return [pts]
+    name = m.options.get("depth_state")
+    i = m.state_index(name) if isinstance(name, str) else None
+    if i is None:
+        return [np.vstack([pts, np.zeros((1, pts.shape[1]))])]
+    x_lb, x_ub, _, _ = ocp.bounds()
+    depths = {float(ocp.start_vector()[i]), float(ocp.goal_vector()[i])}
+    depths |= {float(b) for b in (x_lb[i], x_ub[i]) if np.isfinite(b)}
+    return [np.vstack([pts, np.full((1, pts.shape[1]), d)]) for d in sorted(depths)]
 
 
 def explain_failure(ocp: OCP, x: np.ndarray, u: np.ndarray, t: np.ndarray, v_max: float | None) -> list[str]:

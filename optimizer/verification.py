@@ -163,7 +163,7 @@ class Verifier:
             basis.append(lj)
         u = ca.fmin(ca.fmax(ca.mtimes(ca.reshape(U, m.nu, d), ca.vertcat(*basis)), lo), hi)
         t = t0 + dur * tau
-        vc = fn(m.position_of(x), t, fp) if fn is not None else ca.DM.zeros(2, 1)
+        vc = fn(m.current_point(x, ocp.current), t, fp) if fn is not None else ca.DM.zeros(2, 1)
         p = ca.vertcat(U, t0, dur, fp, lo, hi)
         dae = {"x": x, "p": p, "t": tau, "ode": dur * m.dynamics(x, u, vc), "quad": dur * m.power(x, u, vc)[0]}
         n_s = int(s.samples_per_interval)
@@ -179,7 +179,7 @@ class Verifier:
         self._global = step.mapaccum("verify_global", K)
         self._local = step.map(K, "serial")
         xs, us_, ts_, fps_ = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("t"), ca.SX.sym("fp", n_field)
-        vcs = fn(m.position_of(xs), ts_, fps_) if fn is not None else ca.DM.zeros(2, 1)
+        vcs = fn(m.current_point(xs, ocp.current), ts_, fps_) if fn is not None else ca.DM.zeros(2, 1)
         pw = m.power(xs, us_, vcs)
         rate = m.dynamics(xs, us_, vcs)[m.heading_index] if m.heading_index is not None else ca.DM(0.0)
         self._power = ca.Function("power", [xs, us_, ts_, fps_], [pw[0], rate]).map(K * n_s)

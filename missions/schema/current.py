@@ -38,6 +38,10 @@ class GriddedCurrentSpec(SchemaModel):
     path: str = Field(min_length=1, max_length=1024)
     """Relative to the mission file's directory or to the data directory; never outside it."""
     depth_m: float | None = Field(default=None, ge=0)
+    depth_axis: bool = False
+    """Keep every depth level of the file (not with depth_m): the current varies with depth. A
+    vehicle with a depth state (abe_3d) reads it at its depth along the path, interpolated by a
+    spline in depth; a planar vehicle at the mission's depth_m."""
     time_reference: Annotated[str | None, BeforeValidator(_iso_datetime)] = None
     fill_nan: Literal["error", "zero"] = "error"
     east_variable: str | None = None

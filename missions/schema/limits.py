@@ -102,10 +102,24 @@ class DepthSpec(SchemaModel):
     ([W91]: thrusters idle, the weight's pull against the heave drag); its time is reported."""
     ascent: bool = False
     """Add the passive ascent from the goal depth to the surface after dropping the ascent weight."""
+    choose: bool = False
+    """The path chooses its depth within ``band_m``: the start and goal depths are free, not
+    boundary values (docs/depth.md §5); with a current that varies with depth the planner
+    flies where it costs least. Needs band_m; not with start_m, goal_m, descent or ascent."""
 
     @model_validator(mode="after")
     def _check(self) -> DepthSpec:
         p: list[Problem] = []
+        if self.choose:
+            if self.band_m is None:
+                p.append(("band_m", None, "is required with choose: true (the depths to choose from)"))
+            for name in ("start_m", "goal_m"):
+                if getattr(self, name) is not None:
+                    p.append((name, getattr(self, name), "cannot be given with choose: true (the depth is free)"))
+            for name in ("descent", "ascent"):
+                if getattr(self, name):
+                    p.append((name, True, "is not supported with choose: true yet (the passive leg's length is "
+                                          "known only after the plan): give start_m/goal_m instead"))
         if self.band_m is not None:
             lo, hi = self.band_m
             if not 0 <= lo <= hi:

@@ -470,10 +470,20 @@ class SumCurrent(CurrentField):
     def parameter_vector(self) -> np.ndarray:
         return np.concatenate([np.asarray(f.parameter_vector(), dtype=float).ravel() for f in self.fields])
 
+    @property
+    def point_dims(self) -> int:
+        """3 when any part varies with depth (the planar parts then read (x, y) only)."""
+        return max(f.point_dims for f in self.fields)
+
+    def _default_depth_range_m(self) -> tuple[float, float]:
+        ranges = [f._default_depth_range_m() for f in self.fields if f.point_dims == 3]
+        return (min(r[0] for r in ranges), max(r[1] for r in ranges)) if ranges else (0.0, 0.0)
+
     def velocity_sym(self, xy: Any, t: Any, p: Any) -> Any:
         total, start = 0, 0
         for f, n in zip(self.fields, self._sizes(), strict=True):
-            total = total + f.velocity_sym(xy, t, p[start:start + n])
+            pt = xy if f.point_dims == 3 else ca.vertcat(xy[0], xy[1])
+            total = total + f.velocity_sym(pt, t, p[start:start + n])
             start += n
         return total
 
@@ -485,8 +495,9 @@ class SumCurrent(CurrentField):
             return super()._numeric_parts()
         fn = getattr(self, "_numeric_fn", None)
         if fn is None:
-            xy, t, p0 = ca.MX.sym("xy", 2), ca.MX.sym("t"), ca.MX.sym("p", 0)
-            total = sum((f_fn(xy, t, f_p) for f_fn, f_p in parts), ca.MX.zeros(2, 1))
+            xy, t, p0 = ca.MX.sym("xy", self.point_dims), ca.MX.sym("t"), ca.MX.sym("p", 0)
+            total = sum((f_fn(xy if f.point_dims == 3 else xy[:2], t, f_p)
+                         for f, (f_fn, f_p) in zip(self.fields, parts, strict=True)), ca.MX.zeros(2, 1))
             fn = ca.Function("current_numeric", [xy, t, p0], [total], ["xy", "t", "p"], ["v"])
             object.__setattr__(self, "_numeric_fn", fn)
         return fn, ca.DM.zeros(0, 1)

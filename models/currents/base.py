@@ -7,7 +7,9 @@ optimizer (exact derivatives, parameters as NLP parameters so a new forecast doe
 rebuild a problem) and the simulator see the same field.
 
 Frames and units: ``xy`` = (x_east_m, y_north_m) in the local plan frame, ``t`` in s,
-velocity = (east, north) in m/s.
+velocity = (east, north) in m/s. A field that varies with depth (``point_dims == 3``) takes
+points (x_east_m, y_north_m, depth_m), depth positive down (docs/depth.md §5); the vertical
+current is 0 for every field.
 """
 
 from __future__ import annotations
@@ -90,6 +92,16 @@ class CurrentField(ABC):
 
     # -- provided ---------------------------------------------------------------------
     @property
+    def point_dims(self) -> int:
+        """2 when the field varies in (x, y) only; 3 when it varies with depth too: its points
+        are then (x_east_m, y_north_m, depth_m), depth positive down."""
+        return 2
+
+    def _default_depth_range_m(self) -> tuple[float, float]:
+        """The depths (m, positive down) a depth-varying field describes; (0, 0) otherwise."""
+        return (0.0, 0.0)
+
+    @property
     def n_parameters(self) -> int:
         return int(np.asarray(self.parameter_vector()).size)
 
@@ -98,7 +110,7 @@ class CurrentField(ABC):
         cached = getattr(self, "_ca_fn", None)
         if cached is None:
             sym = self._symbol_type
-            xy, t, p = sym.sym("xy", 2), sym.sym("t"), sym.sym("p", self.n_parameters)
+            xy, t, p = sym.sym("xy", self.point_dims), sym.sym("t"), sym.sym("p", self.n_parameters)
             opts = {"never_inline": True} if sym is ca.MX else {}
             cached = ca.Function("current", [xy, t, p], [self.velocity_sym(xy, t, p)],
                                  ["xy", "t", "p"], ["v"], opts)
@@ -139,21 +151,24 @@ class CurrentField(ABC):
         Symbolic xy (CasADi 2x1) returns a CasADi expression with this field's parameter
         values as constants. Numeric xy of shape (2,) with t scalar returns shape (2,);
         shape (2, N) with t scalar or shape (N,) returns shape (2, N); shape (2,) with t of
-        shape (N,) (one place over time) returns shape (2, N).
+        shape (N,) (one place over time) returns shape (2, N). For a depth-varying field
+        (``point_dims == 3``) the points have a third row, the depth in m (positive down).
         """
         if isinstance(xy, ca.SX | ca.MX):
             return self.velocity_sym(xy, t, self._parameter_dm())
         arr = np.asarray(xy, dtype=float)
         tt = np.asarray(t, dtype=float)
-        if arr.ndim not in (1, 2) or arr.shape[0] != 2:
-            raise ModelInputError("xy", arr.shape, "must have shape (2,) or (2, N) (x_east_m, y_north_m)")
+        d = self.point_dims
+        if arr.ndim not in (1, 2) or arr.shape[0] != d:
+            what = "(x_east_m, y_north_m)" if d == 2 else "(x_east_m, y_north_m, depth_m): the field varies with depth"
+            raise ModelInputError("xy", arr.shape, f"must have shape ({d},) or ({d}, N) {what}")
         if tt.ndim > 1:
             raise ModelInputError("t", tt.shape, "must be a scalar or have shape (N,)")
         fn, p = self._numeric_parts()
         if arr.ndim == 1 and tt.ndim == 0:
             return np.asarray(fn(arr, float(tt), p)).reshape(2)
         if arr.ndim == 1:
-            arr = np.repeat(arr.reshape(2, 1), tt.size, axis=1)
+            arr = np.repeat(arr.reshape(d, 1), tt.size, axis=1)
         n = arr.shape[1]
         if tt.ndim == 1 and tt.size != n:
             raise ModelInputError("t", tt.shape, f"must be a scalar or have shape ({n},) to match xy")
@@ -179,6 +194,8 @@ class CurrentField(ABC):
         *,
         n_xy: int = 41,
         n_t: int = 25,
+        depth_range_m: tuple[float, float] | None = None,
+        n_depth: int = 9,
     ) -> float:
         """Largest current speed (m/s) found on a sample of the box x_range_m x y_range_m x t_range_s.
 
@@ -187,7 +204,9 @@ class CurrentField(ABC):
         by a margin that shrinks as the sample is refined; it is meant for feasibility
         diagnoses ("the current reaches 0.45 m/s, more than the vehicle's 0.3 m/s"), not as
         a certified bound. Missing ranges default to the field's natural extent (grid box,
-        double-gyre domain) and time window (one period, the data's time coverage).
+        double-gyre domain) and time window (one period, the data's time coverage); a
+        depth-varying field is sampled at n_depth depths of depth_range_m too (default: the
+        depths it describes).
         """
         extent = self._default_extent_m()
         ranges: list[tuple[float, float]] = []
@@ -206,6 +225,13 @@ class CurrentField(ABC):
         xs = np.linspace(*ranges[0], n_xy)
         ys = np.linspace(*ranges[1], n_xy)
         ts = np.array([t_rng[0]]) if self.steady or t_rng[0] == t_rng[1] else np.linspace(*t_rng, n_t)
+        if self.point_dims == 3:
+            d_rng = _checked_range("depth_range_m", depth_range_m if depth_range_m is not None
+                                   else self._default_depth_range_m())
+            ds = np.linspace(*d_rng, max(int(n_depth), 2)) if d_rng[0] < d_rng[1] else np.array([d_rng[0]])
+            X, Y, D, T = np.meshgrid(xs, ys, ds, ts, indexing="ij")
+            v = self.velocity(np.vstack([X.ravel(), Y.ravel(), D.ravel()]), T.ravel())
+            return float(np.max(np.hypot(v[0], v[1])))
         X, Y, T = np.meshgrid(xs, ys, ts, indexing="ij")
         v = self.velocity(np.vstack([X.ravel(), Y.ravel()]), T.ravel())
         return float(np.max(np.hypot(v[0], v[1])))

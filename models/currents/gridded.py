@@ -7,10 +7,13 @@ the common names uo/vo, water_u/water_v, u/v; horizontal coordinates either proj
 (longitude/latitude in degrees, mapped to the local plan frame by an equirectangular
 projection about an origin, see :func:`lonlat_to_local_m`); optionally a time axis (CF
 time is decoded; t = 0 s at the first time, or at ``time_reference``) and a depth axis
-(one level is selected, the nearest to ``depth_m``).
+(one level is selected, the nearest to ``depth_m``; or, with ``depth_axis: true``, every level
+is kept and the field varies with depth: its points are (x, y, depth_m), for a vehicle with a
+depth state, docs/depth.md §5).
 
 How it interpolates: a tensor-product B-spline, cubic in x and y (so every axis needs
-at least 4 points) and of degree min(3, n_t - 1) in time, that passes through every
+at least 4 points) and of degree min(3, n - 1) in depth (n levels, when kept) and in time
+(n times), that passes through every
 grid value (not-a-knot end conditions, as ``casadi.interpolant(..., 'bspline')``; the
 two agree to round-off). It is evaluated by a CasADi ``bspline`` node, so the optimizer
 gets exact first and second derivatives in position and time, and numeric calls
@@ -182,21 +185,29 @@ class GriddedCurrent(CurrentField):
         parametric: bool = False,
         source: dict[str, Any] | None = None,
         land_mask: Any | None = None,
+        depth_levels_m: Any | None = None,
     ) -> None:
         if not isinstance(parametric, bool):
             raise ModelInputError(f"{_FIELD}.parametric", parametric, "must be true or false")
         self.parametric = parametric
         self.x_m = _axis("x_m", x_m, MIN_SPATIAL_POINTS, "a cubic B-spline")
         self.y_m = _axis("y_m", y_m, MIN_SPATIAL_POINTS, "a cubic B-spline")
+        self.depth_levels_m = None if depth_levels_m is None else _axis("depth_levels_m", depth_levels_m, 2,
+                                                                        "a depth axis")
+        """Depths (m, positive down) of the levels when the field varies with depth, else None."""
         self.t_s = None if t_s is None else _axis("t_s", t_s, 2, "a time axis")
-        shape = (self.x_m.size, self.y_m.size) + (() if self.t_s is None else (self.t_s.size,))
-        axes = [("x_m", self.x_m), ("y_m", self.y_m)] + ([] if self.t_s is None else [("t_s", self.t_s)])
+        axes = [("x_m", self.x_m), ("y_m", self.y_m)]
+        if self.depth_levels_m is not None:
+            axes.append(("depth_levels_m", self.depth_levels_m))
+        if self.t_s is not None:
+            axes.append(("t_s", self.t_s))
+        shape = tuple(a.size for _, a in axes)
+        labels = ", ".join(n.split("_")[0] for n, _ in axes)
         comps = []
         for name, values in (("east_m_s", east_m_s), ("north_m_s", north_m_s)):
             arr = np.array(values, dtype=float)  # a copy, made read-only below
             if arr.shape != shape:
-                raise ModelInputError(f"{_FIELD}.{name}", arr.shape,
-                                      f"must have shape {shape} (x, y{', t' if self.t_s is not None else ''})")
+                raise ModelInputError(f"{_FIELD}.{name}", arr.shape, f"must have shape {shape} ({labels})")
             if not np.all(np.isfinite(arr)):
                 raise ModelInputError(f"{_FIELD}.{name}", _nan_report(name, arr, axes),
                                       "; the data must be finite (fill_nan: zero treats NaN as land)")
@@ -215,8 +226,7 @@ class GriddedCurrent(CurrentField):
             if lm.any():
                 lm.setflags(write=False)
                 self.land_mask = lm
-        self.degrees = (SPATIAL_DEGREE, SPATIAL_DEGREE) + (
-            () if self.t_s is None else (min(SPATIAL_DEGREE, self.t_s.size - 1),))
+        self.degrees = (SPATIAL_DEGREE, SPATIAL_DEGREE, *(min(SPATIAL_DEGREE, a.size - 1) for _, a in axes[2:]))
         self._knots, coeffs = _fit(axes, np.stack(comps, axis=-1), self.degrees)
         self._coeffs = coeffs
         self._coeffs.setflags(write=False)
@@ -243,6 +253,8 @@ class GriddedCurrent(CurrentField):
     def velocity_sym(self, xy: Any, t: Any, p: Any) -> Any:
         q = [ca.fmin(ca.fmax(xy[0], self.x_m[0]), self.x_m[-1]),
              ca.fmin(ca.fmax(xy[1], self.y_m[0]), self.y_m[-1])]
+        if self.depth_levels_m is not None:  # clamped to the levels, like position and time
+            q.append(ca.fmin(ca.fmax(xy[2], self.depth_levels_m[0]), self.depth_levels_m[-1]))
         if self.t_s is not None:
             q.append(ca.fmin(ca.fmax(t, self.t_s[0]), self.t_s[-1]))
         qv = ca.vertcat(*q)
@@ -270,7 +282,7 @@ class GriddedCurrent(CurrentField):
             return self.casadi_function(), ca.DM.zeros(0, 1)
         fn = getattr(self, "_numeric_fn", None)
         if fn is None:
-            xy, t, p0 = ca.MX.sym("xy", 2), ca.MX.sym("t"), ca.MX.sym("p", 0)
+            xy, t, p0 = ca.MX.sym("xy", self.point_dims), ca.MX.sym("t"), ca.MX.sym("p", 0)
             fn = ca.Function("current_numeric", [xy, t, p0], [self.velocity_sym(xy, t, ca.DM(self._coeffs))],
                              ["xy", "t", "p"], ["v"])
             self._numeric_fn = fn
@@ -279,6 +291,15 @@ class GriddedCurrent(CurrentField):
     @property
     def steady(self) -> bool:
         return self.t_s is None
+
+    @property
+    def point_dims(self) -> int:
+        return 2 if self.depth_levels_m is None else 3
+
+    def _default_depth_range_m(self) -> tuple[float, float]:
+        if self.depth_levels_m is None:
+            return (0.0, 0.0)
+        return float(self.depth_levels_m[0]), float(self.depth_levels_m[-1])
 
     @property
     def x_range_m(self) -> tuple[float, float]:
@@ -302,7 +323,7 @@ class GriddedCurrent(CurrentField):
         """The same grid with new values (a new forecast): its parameter_vector() has the
         same layout, so it can be passed to an NLP built for this field."""
         return GriddedCurrent(self.x_m, self.y_m, east_m_s, north_m_s, self.t_s, parametric=self.parametric,
-                              land_mask=self.land_mask)
+                              land_mask=self.land_mask, depth_levels_m=self.depth_levels_m)
 
     def spec(self) -> dict[str, Any]:
         if self.source is not None:
@@ -311,6 +332,8 @@ class GriddedCurrent(CurrentField):
                 out["parametric"] = True
             return out
         out = {"kind": self.kind, "x_m": self.x_m.tolist(), "y_m": self.y_m.tolist()}
+        if self.depth_levels_m is not None:
+            out["depth_levels_m"] = self.depth_levels_m.tolist()
         if self.t_s is not None:
             out["t_s"] = self.t_s.tolist()
         out["east_m_s"] = self.east_m_s.tolist()
@@ -323,17 +346,18 @@ class GriddedCurrent(CurrentField):
     def from_spec(cls, spec: dict[str, Any]) -> GriddedCurrent:
         if "path" in spec:
             options = {"depth_m", "time_reference", "origin_lat_deg", "origin_lon_deg", "fill_nan",
-                       "east_variable", "north_variable", "parametric", "region_m"}
+                       "east_variable", "north_variable", "parametric", "region_m", "depth_axis"}
             # time_coverage is the mission's rule about the file (missions/parts.py), kept in the source
             _check_spec_keys(cls.kind, spec, options | {"path", "time_coverage"}, {"path"})
             return cls.from_netcdf(spec["path"], **{k: v for k, v in spec.items() if k in options})
-        _check_spec_keys(cls.kind, spec, {"x_m", "y_m", "t_s", "east_m_s", "north_m_s", "parametric"},
-                         {"x_m", "y_m", "east_m_s", "north_m_s"})
+        _check_spec_keys(cls.kind, spec, {"x_m", "y_m", "t_s", "east_m_s", "north_m_s", "parametric",
+                                          "depth_levels_m"}, {"x_m", "y_m", "east_m_s", "north_m_s"})
         return cls(spec["x_m"], spec["y_m"], spec["east_m_s"], spec["north_m_s"], spec.get("t_s"),
-                   parametric=spec.get("parametric", False))
+                   parametric=spec.get("parametric", False), depth_levels_m=spec.get("depth_levels_m"))
 
     def __repr__(self) -> str:
-        n_t = "" if self.t_s is None else f" x {self.t_s.size} times over {self.t_s[-1] - self.t_s[0]:.0f} s"
+        n_t = "" if self.depth_levels_m is None else f" x {self.depth_levels_m.size} depth levels"
+        n_t += "" if self.t_s is None else f" x {self.t_s.size} times over {self.t_s[-1] - self.t_s[0]:.0f} s"
         src = f", path={self.source['path']!r}" if self.source else ""
         return (f"GriddedCurrent({self.x_m.size} x {self.y_m.size}{n_t}, x {self.x_range_m} m, "
                 f"y {self.y_range_m} m{src})")
@@ -353,12 +377,16 @@ class GriddedCurrent(CurrentField):
         north_variable: str | None = None,
         parametric: bool = False,
         region_m: tuple[tuple[float, float], tuple[float, float]] | None = None,
+        depth_axis: bool = False,
     ) -> GriddedCurrent:
         """Read a CF-NetCDF current product.
 
         - ``depth_m``: with a depth axis of more than one level, the level nearest to this
           depth (m, positive down) is used; it is required then, and refused when the
           data have no depth axis.
+        - ``depth_axis``: keep every depth level instead (at least 2): the field varies
+          with depth, interpolated by a spline in depth, for a vehicle with a depth state.
+          Not with ``depth_m``.
         - ``time_reference``: ISO-8601 date-time that is t = 0 s (default: the first time).
         - ``origin_lat_deg``/``origin_lon_deg``: origin of the local frame for lon/lat
           grids (default: the centre of the grid).
@@ -374,11 +402,12 @@ class GriddedCurrent(CurrentField):
         data = _read_netcdf(Path(path), depth_m=depth_m, time_reference=time_reference,
                             origin_lat_deg=origin_lat_deg, origin_lon_deg=origin_lon_deg,
                             fill_nan=fill_nan, east_variable=east_variable, north_variable=north_variable,
-                            region_m=region_m)
+                            region_m=region_m, depth_axis=depth_axis)
         source: dict[str, Any] = {"kind": cls.kind, "path": str(path)}
         source.update({k: v for k, v in data["options"].items() if v is not None})
         return cls(data["x_m"], data["y_m"], data["east"], data["north"], data["t_s"],
-                   parametric=parametric, source=source, land_mask=data.get("land"))
+                   parametric=parametric, source=source, land_mask=data.get("land"),
+                   depth_levels_m=data.get("depth_levels_m"))
 
 
 def _fit(axes: Sequence[tuple[str, np.ndarray]], values: np.ndarray,
@@ -585,11 +614,17 @@ def _read_netcdf(path: Path, **kwargs: Any) -> dict[str, Any]:
 def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: str | None,
                         origin_lat_deg: float | None, origin_lon_deg: float | None, fill_nan: str,
                         east_variable: str | None, north_variable: str | None,
-                        region_m: tuple[tuple[float, float], tuple[float, float]] | None = None) -> dict[str, Any]:
+                        region_m: tuple[tuple[float, float], tuple[float, float]] | None = None,
+                        depth_axis: bool = False) -> dict[str, Any]:
     import xarray as xr  # heavy import, only for gridded fields
 
     if fill_nan not in ("error", "zero"):
         raise ModelInputError(f"{_FIELD}.fill_nan", fill_nan, "must be 'error' or 'zero'")
+    if not isinstance(depth_axis, bool):
+        raise ModelInputError(f"{_FIELD}.depth_axis", depth_axis, "must be true or false")
+    if depth_axis and depth_m is not None:
+        raise ModelInputError(f"{_FIELD}.depth_m", depth_m, "cannot be given with depth_axis: true (every level "
+                                                            "is kept; the vehicle's depth state selects it)")
     if depth_m is not None:
         depth_m = _number(f"{_FIELD}.depth_m", depth_m)
     if not path.is_file():
@@ -600,6 +635,9 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
         raise ModelInputError(f"{_FIELD}.path", str(path), f"could not be read as NetCDF ({exc})") from None
     with ds:
         if is_roms(ds) and east_variable is None:
+            if depth_axis:
+                raise ModelInputError(f"{_FIELD}.depth_axis", True, "is not supported for ROMS files (sigma "
+                                                                    "levels); read them at one depth_m")
             return _roms_grid(ds, path, depth_m=depth_m, time_reference=time_reference,
                               origin_lat_deg=origin_lat_deg, origin_lon_deg=origin_lon_deg, fill_nan=fill_nan)
         uname, vname = _find_velocity(ds, path, east_variable, north_variable)
@@ -629,12 +667,18 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
         options: dict[str, Any] = {"fill_nan": fill_nan, "east_variable": uname, "north_variable": vname}
         # depth
         sel: dict[str, int] = {d: 0 for d, r in roles.items() if r == "single"}
+        levels = None
+        if depth_axis and ("depth" not in by_role or ds[by_role["depth"]].size < 2):
+            raise ModelInputError(f"{_FIELD}.depth_axis", True, f"needs a depth axis of 2 or more levels in {uname}")
         if "depth" in by_role:
             dvar = ds[by_role["depth"]]
             depths = np.asarray(dvar.values, dtype=float)
             if str(dvar.attrs.get("positive", "")).lower() == "up":
                 depths = -depths
-            if depth_m is None:
+            if depth_axis:
+                levels = depths
+                options["depth_axis"] = True
+            elif depth_m is None:
                 if depths.size > 1:
                     raise ModelInputError(f"{_FIELD}.depth_m", None,
                                           f"is required: {uname} has {depths.size} depth levels "
@@ -673,8 +717,9 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
             lat0 = 0.5 * (hy.min() + hy.max()) if origin_lat_deg is None else origin_lat_deg
             x_m, y_m = lonlat_to_local_m(lon_u, hy, origin_lon_deg=lon0, origin_lat_deg=lat0)
             options["origin_lat_deg"], options["origin_lon_deg"] = float(lat0), float(lon0)
-        # values as (x, y[, t]), in m/s
-        order = [by_role[horiz[0]], by_role[horiz[1]]] + ([by_role["time"]] if t_s is not None else [])
+        # values as (x, y[, depth][, t]), in m/s
+        zdim = [by_role["depth"]] if levels is not None else []
+        order = [by_role[horiz[0]], by_role[horiz[1]]] + zdim + ([by_role["time"]] if t_s is not None else [])
         comps = []
         for var, vn in ((u, uname), (v, vname)):
             units = _units(var).replace(" ", "")
@@ -683,15 +728,17 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
                                       "units; expected m s-1 (or m/s, cm s-1)")
             arr = np.asarray(var.isel(sel).transpose(*order).values, dtype=float) * _SPEED_UNITS.get(units, 1.0)
             comps.append(arr)
-    # flip strictly decreasing axes (e.g. latitude north to south) so all increase
-    axes = [x_m, y_m] + ([t_s] if t_s is not None else [])
+    # flip strictly decreasing axes (e.g. latitude north to south, depth bottom up) so all increase
+    axes = [x_m, y_m] + ([levels] if levels is not None else []) + ([t_s] if t_s is not None else [])
     for i, grid in enumerate(axes):
         if grid.size > 1 and np.all(np.diff(grid) < 0):
             axes[i] = grid[::-1]
             comps = [np.flip(c, axis=i) for c in comps]
-    names = [by_role[horiz[0]], by_role[horiz[1]]] + ([by_role["time"]] if t_s is not None else [])
-    for name, grid, minimum in zip(names, axes, [MIN_SPATIAL_POINTS] * 2 + [1], strict=False):
-        _axis(name, grid, minimum, "a cubic B-spline" if minimum > 1 else "a time axis")
+    names = [by_role[horiz[0]], by_role[horiz[1]]] + zdim + ([by_role["time"]] if t_s is not None else [])
+    minima = [MIN_SPATIAL_POINTS] * 2 + [2] * len(zdim) + [1]
+    for name, grid, minimum in zip(names, axes, minima, strict=False):
+        _axis(name, grid, minimum, "a cubic B-spline" if minimum > 2 else "a depth axis" if minimum == 2
+              else "a time axis")
     if region_m is not None and fill_nan == "error" and any((~np.isfinite(c)).any() for c in comps):
         axes, comps, cropped = _crop_to_region(axes, comps, region_m)
         if cropped is not None:
@@ -706,11 +753,11 @@ def _read_netcdf_locked(path: Path, *, depth_m: float | None, time_reference: st
                 raw_axes = list(zip(names, axes, strict=True))
                 raise ModelInputError(f"{_FIELD}.{vn}", _nan_report(vn, c, raw_axes),
                                       "; set fill_nan: zero to treat them as land (zero current, kept out of the plan)")
-    t_out = axes[2] if t_s is not None and axes[2].size > 1 else None
+    t_out = axes[-1] if t_s is not None and axes[-1].size > 1 else None
     if t_s is not None and t_out is None:  # a single time: a steady field
         comps = [c[..., 0] for c in comps]
     return {"x_m": axes[0], "y_m": axes[1], "t_s": t_out, "east": comps[0], "north": comps[1],
-            "options": options, "land": land}
+            "options": options, "land": land, "depth_levels_m": axes[2] if levels is not None else None}
 
 
 def _land_nodes(comps: Sequence[np.ndarray]) -> np.ndarray:
@@ -734,6 +781,7 @@ def write_netcdf(
     origin_lon_deg: float | None = None,
     time_reference: str = "2000-01-01T00:00:00",
     depth_m: float | None = None,
+    depths_m: Sequence[float] | None = None,
     names: tuple[str, str] = ("uo", "vo"),
     dtype: Literal["float32", "float64"] = "float64",
     compress: bool = True,
@@ -744,9 +792,11 @@ def write_netcdf(
     Coordinates are projected x/y (m) or, with ``origin_lat_deg``/``origin_lon_deg``,
     longitude/latitude (the inverse of :func:`lonlat_to_local_m` about that origin).
     Times t_s are written as 'seconds since time_reference'. ``depth_m`` adds a depth axis
-    of one level. Variables ``names`` carry the CF standard names eastward/northward
-    sea-water velocity in m s-1, dimensions (time, depth, y|lat, x|lon). ``attrs`` are
-    added to the global attributes. Returns the path.
+    of one level; ``depths_m`` one of several levels (m, positive down), at which a
+    depth-varying field is sampled (a planar field is the same at every level). Variables
+    ``names`` carry the CF standard names eastward/northward sea-water velocity in m s-1,
+    dimensions (time, depth, y|lat, x|lon). ``attrs`` are added to the global attributes.
+    Returns the path.
     """
     import xarray as xr
 
@@ -759,14 +809,24 @@ def write_netcdf(
     if geo and (origin_lat_deg is None or origin_lon_deg is None):
         raise ModelInputError("origin_lat_deg/origin_lon_deg", (origin_lat_deg, origin_lon_deg),
                               "must be given together")
+    if depth_m is not None and depths_m is not None:
+        raise ModelInputError("depths_m", depths_m, "cannot be given with depth_m")
+    levels = None if depths_m is None else _axis("depths_m", depths_m, 1, "writing")
+    if levels is None and field.point_dims == 3:
+        if depth_m is None:
+            raise ModelInputError("depths_m", None, f"is required: the {field.kind} field varies with depth")
+        levels = np.array([float(depth_m)])
     tt = np.array([0.0]) if ts is None else ts
-    X, Y, T = np.meshgrid(xs, ys, tt, indexing="ij")
-    vel = field.velocity(np.vstack([X.ravel(), Y.ravel()]), T.ravel()).reshape(2, *X.shape)
-    u, v = (np.transpose(vel[i], (2, 1, 0)) for i in range(2))  # (x, y, t) -> (t, y, x)
+    zz = np.array([0.0]) if levels is None else levels
+    X, Y, Z, T = np.meshgrid(xs, ys, zz, tt, indexing="ij")
+    pts = [X.ravel(), Y.ravel()] + ([Z.ravel()] if field.point_dims == 3 else [])
+    vel = field.velocity(np.vstack(pts), T.ravel()).reshape(2, *X.shape)
+    u, v = (np.transpose(vel[i], (3, 2, 1, 0)) for i in range(2))  # (x, y, z, t) -> (t, z, y, x)
     dims: list[str] = ["time"] if ts is not None else []
-    if depth_m is not None:
+    if depth_m is not None or levels is not None:
         dims.append("depth")
-        u, v = u[:, None], v[:, None]  # (t, depth, y, x)
+    else:
+        u, v = u[:, 0], v[:, 0]
     if ts is None:
         u, v = u[0], v[0]
     coords: dict[str, Any] = {}
@@ -789,8 +849,8 @@ def write_netcdf(
     if ts is not None:
         coords["time"] = ("time", ts, {"standard_name": "time", "axis": "T", "calendar": "standard",
                                        "units": f"seconds since {time_reference}"})
-    if depth_m is not None:
-        coords["depth"] = ("depth", np.array([float(depth_m)]),
+    if depth_m is not None or levels is not None:
+        coords["depth"] = ("depth", np.array([float(depth_m)]) if levels is None else levels,
                            {"standard_name": "depth", "units": "m", "positive": "down", "axis": "Z"})
     all_dims = dims + hdims
     data_vars = {

@@ -205,7 +205,8 @@ def resimulate_controls(ocp: OCP, t_s: np.ndarray, u: np.ndarray, *, outputs: in
     tau = sym.sym("tau")
     ut = u_fn(tau)
     fn = ocp.current.casadi_function() if ocp.current is not None else None
-    vc = fn(m.position_of(x), t0 + tau, ocp.current.parameter_vector()) if fn is not None else ca.DM.zeros(2, 1)
+    vc = (fn(m.current_point(x, ocp.current), t0 + tau, ocp.current.parameter_vector()) if fn is not None
+          else ca.DM.zeros(2, 1))
     pw = m.power(x, ut, vc)
     grid = np.linspace(0.0, T, outputs)
     dae = {"x": x, "t": tau, "ode": m.dynamics(x, ut, vc), "quad": pw}

@@ -139,7 +139,7 @@ def build_pmp(ocp: OCP) -> PMPSystem:
     x, u, lam, t = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("lam", nx), ca.SX.sym("t")
     if ocp.current is not None:
         p = ca.DM(np.asarray(ocp.current.parameter_vector(), dtype=float).reshape(-1, 1))
-        v_c = ocp.current.casadi_function()(model.position_of(x), t, p)
+        v_c = ocp.current.casadi_function()(model.current_point(x, ocp.current), t, p)
     else:
         v_c = ca.DM.zeros(2, 1)
     xdot = model.dynamics(x, u, v_c)

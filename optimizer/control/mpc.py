@@ -233,7 +233,7 @@ class DiscreteModel:
         cfn = current.casadi_function() if current is not None else None
 
         def rhs(xx: Any, tt: Any) -> Any:
-            vc = d + (cfn(model.position_of(xx), tt, p) if cfn is not None else 0)
+            vc = d + (cfn(model.current_point(xx, current), tt, p) if cfn is not None else 0)
             return model.dynamics(xx, u, vc)
 
         h = self.dt_s / self.substeps
@@ -253,7 +253,7 @@ class DiscreteModel:
         self.step_fn = ca.Function("F", [x, u, t, p, d], [xk], ["x", "u", "t", "p", "d"], ["x_next"])
         self.lin_fn = ca.Function("F_lin", [x, u, t, p, d], [xk, a_nz, b_nz],
                                   ["x", "u", "t", "p", "d"], ["x_next", "A_nz", "B_nz"])
-        xdot = model.dynamics(x, u, d + (cfn(model.position_of(x), t, p) if cfn is not None else 0))
+        xdot = model.dynamics(x, u, d + (cfn(model.current_point(x, current), t, p) if cfn is not None else 0))
         self.continuous_jac_fn = ca.Function("f_jac", [x, u, t, p, d],
                                              [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u)])
         self._maps: dict[int, ca.Function] = {}

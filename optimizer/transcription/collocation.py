@@ -533,8 +533,7 @@ class BuiltCollocation:
             x = Xs[j] * sx
             u = Us[j - 1] * su
             tkj = t_base + Tk * s[j - 1]
-            pos = m.position_of(x)
-            v_c = fn(pos, tkj, fpar) if fn is not None else ca.DM.zeros(2, 1)
+            v_c = fn(m.current_point(x, ocp.current), tkj, fpar) if fn is not None else ca.DM.zeros(2, 1)
             f = m.dynamics(x, u, v_c)
             # Defect in scaled units: h T f / s_x - sum C x_scaled = 0
             rows["defect"].append(add_g(hk * Tk * f / sx - xp_s, 0.0, 0.0))
@@ -673,7 +672,7 @@ class BuiltCollocation:
         m = self.model
         fs = self.layout.p_slices["field"]
         x, u, t, fp = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("t"), ca.SX.sym("fp", fs.stop - fs.start)
-        v_c = fn(m.position_of(x), t, fp) if fn is not None else ca.DM.zeros(2, 1)
+        v_c = fn(m.current_point(x, ocp.current), t, fp) if fn is not None else ca.DM.zeros(2, 1)
         self.vc_fn = ca.Function("vc", [x, t, fp], [v_c])
         lam = ca.SX.sym("lam", m.nx)
         we, wn, wt, t0 = ca.SX.sym("we"), ca.SX.sym("wn"), ca.SX.sym("wt"), ca.SX.sym("t0")
@@ -1063,8 +1062,7 @@ def _build_loop(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ...]
             x = Xs[j] * sx
             u = Us[j - 1] * su
             tkj = t0 + t_phase0[ph] + Tk * (mesh[k] - ph + hk * tau[j])
-            pos = m.position_of(x)
-            v_c = fn(pos, tkj, fpar) if fn is not None else ca.DM.zeros(2, 1)
+            v_c = fn(m.current_point(x, ocp.current), tkj, fpar) if fn is not None else ca.DM.zeros(2, 1)
             f = m.dynamics(x, u, v_c)
             # Defect in scaled units: h T f / s_x - sum C x_scaled = 0
             row = add_g(hk * Tk * f / sx - xp_s, 0.0, 0.0)

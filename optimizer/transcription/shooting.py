@@ -73,7 +73,7 @@ class BuiltShooting(BuiltCollocation):
         we, wn = ca.SX.sym("we"), ca.SX.sym("wn")
 
         def rhs(xx: Any, uu: Any, tt: Any) -> Any:
-            vc = fn(m.position_of(xx), tt, fp) if fn is not None else ca.DM.zeros(2, 1)
+            vc = fn(m.current_point(xx, ocp.current), tt, fp) if fn is not None else ca.DM.zeros(2, 1)
             pw = m.power(xx, uu, vc)
             ell = we * ca.sum1(eff_mask * uu**2) + wn * pw[0]
             return ca.vertcat(m.dynamics(xx, uu, vc), ell, pw)
@@ -136,7 +136,7 @@ class BuiltShooting(BuiltCollocation):
         for k in range(self.K + 1):
             xk, uk = X[:, k] * sx, U[:, k] * su
             tk = P[slices["t0"]] + Tn * mesh[k]
-            vc = fn(m.position_of(xk), tk, P[slices["field"]]) if fn is not None else ca.DM.zeros(2, 1)
+            vc = fn(m.current_point(xk, ocp.current), tk, P[slices["field"]]) if fn is not None else ca.DM.zeros(2, 1)
             self._add_path(ocp, add_g, L, xk, uk, m.power(xk, uk, vc), P, slices, circles, polys, a_n, a_b,
                            settings, m.dynamics(xk, uk, vc))
         X0, XK = X[:, 0] * sx, X[:, self.K] * sx
