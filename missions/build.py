@@ -102,7 +102,8 @@ def build_ocp(mission: Mission, *, data_dir: str | Path, mission_dir: str | Path
     if isinstance(read, GriddedCurrent):
         notes.extend(grid_coverage_notes(read, parts))
     depth = mission_depth_m(mission)
-    if depth is None and (mission.altitude_m is not None or g.altitude_hint_m()):
+    if depth is None and (mission.altitude_m is not None or g.altitude_hint_m()) and depth_state_name(model) is None:
+        # (a vehicle with depth carries its z in the plan: its depth state)
         notes.append("z unknown: the mission gives an altitude but no depth (exports carry no z)")
     ocp = OCP(model=model, current=current, name=mission.name, **parts)
     try:

@@ -500,11 +500,8 @@ def apply_depth(mission: Mission, model: DynamicsModel, current: CurrentField | 
                                           "planar (its depth only labels the exports)")
         return [], []
     if getattr(mission.geometry, "type", None) == "survey":
-        # the survey plans its legs and turns as planar OCPs of their own (missions/survey_planning.py)
-        raise MissionValidationError.single(
-            "geometry.type", "survey",
-            f"a survey with {mission.vehicle.id} (a vehicle with depth) is not supported yet: its legs and turns are "
-            "planned planar; use 'abe' for the survey, or a transit or route with limits.altitude for altitude keeping")
+        # over terrain the lines follow the seabed, else they keep the survey's depth (survey_planning.py)
+        check_survey_depth(mission)
     spec = lim.depth
     notes: list[str] = []
     seabed = None
@@ -664,3 +661,30 @@ def depth_report(ocp: Any, trajectory: Any, legs: Sequence[PassiveVerticalLeg] =
     if legs:
         out["depth_legs"] = [leg.as_dict() for leg in legs]
     return out
+
+
+
+def check_survey_depth(mission: Mission) -> None:
+    """A survey with a vehicle with depth (docs/depth.md §4): with ``limits.altitude`` its lines
+    follow the seabed within the band, so the survey gives ``altitude_m`` inside the band (not a
+    ``depth_m``); without it the lines keep the survey's ``depth_m`` (an ``altitude_m`` alone
+    cannot be held: there is no seabed to hold it over). Raises naming the field."""
+    g, lim = mission.geometry, mission.limits
+    vid = mission.vehicle.id
+    if lim.altitude is None:
+        if getattr(g, "depth_m", None) is None:
+            raise MissionValidationError.single(
+                "limits.altitude", None,
+                f"a survey with {vid} at altitude_m {getattr(g, 'altitude_m', None)!r} m follows the seabed: give "
+                "limits.altitude (a bathymetry grid and a band), or survey.depth_m for lines at a constant depth")
+        return
+    lo, hi = lim.altitude.band_m
+    if getattr(g, "depth_m", None) is not None:
+        raise MissionValidationError.single(
+            "survey.depth_m", g.depth_m,
+            f"a survey with {vid} over limits.altitude follows the seabed in the band [{lo:g}, {hi:g}] m: give "
+            "survey.altitude_m inside the band instead of a constant depth")
+    a = getattr(g, "altitude_m", None)
+    if a is not None and not lo - 1e-9 <= a <= hi + 1e-9:
+        raise MissionValidationError.single(
+            "survey.altitude_m", a, f"{a:g} m is outside limits.altitude.band_m [{lo:g}, {hi:g}] m")

@@ -9,6 +9,14 @@ line, each turn, the last line back to the recovery point - is an energy-optimal
 collocation solve from the steady state on one leg to the steady state on the next, in
 the gridded current at the right time. All turns share one NLP structure, so the planner
 builds it once and reuses it.
+
+A vehicle with a depth state (abe_3d, docs/depth.md) and an altitude band cannot fly its
+lines as steady states: the seabed changes under them. Each line is then a collocation OCP
+of its own between the steady states at its ends (depth at mid-band above the seabed there,
+heave at rest), at the leg timing's duration, with the altitude band and a corridor
+``SurveySettings.line_corridor_m`` either side of the line (an operating area: the
+re-simulation checks it like the band). The transitions carry the depth of the lines' ends.
+Without an altitude band the lines stay steady at the survey's constant depth.
 """
 
 from __future__ import annotations
@@ -27,7 +35,7 @@ from models.currents.affine import QuadraticCurrent
 from models.trajectory import Trajectory
 from optimizer.guess import Guess, straight_line
 from optimizer.planner import Planner, PlanOptions
-from optimizer.problem import OCP, Boundary, Objective, Timing
+from optimizer.problem import OCP, Boundary, Objective, OperatingArea, Timing, depth_index
 from optimizer.result import Certificate, PlanResult, SolverStats
 
 STATUS_ORDER = ("optimal", "acceptable", "inaccurate", "bound_violated", "iteration_limit", "time_limit",
@@ -35,11 +43,15 @@ STATUS_ORDER = ("optimal", "acceptable", "inaccurate", "bound_violated", "iterat
 
 
 def leg_state(ocp: OCP, planner: Planner, position: np.ndarray, ground_velocity: np.ndarray,
-              t_s: float) -> tuple[np.ndarray, np.ndarray]:
+              t_s: float, depth_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Steady state and control flying ``ground_velocity`` at ``position`` in the current:
-    heading along the water velocity (crab), surge = its magnitude, thrusters steady."""
+    heading along the water velocity (crab), surge = its magnitude, thrusters steady; at
+    ``depth_m`` for a vehicle with a depth state (heave at rest, the trim held)."""
     m = ocp.model
-    c = ocp.current.velocity(position, t_s) if ocp.current is not None else np.zeros(2)
+    c = np.zeros(2)
+    if ocp.current is not None:  # a current that varies with depth: at the leg's depth
+        pt = np.asarray(position, float)
+        c = ocp.current.velocity(pt if ocp.current.point_dims == 2 else np.append(pt, depth_m or 0.0), t_s)
     w = ground_velocity - c
     speed = float(np.hypot(*w))
     x = np.zeros(m.nx)
@@ -57,7 +69,25 @@ def leg_state(ocp: OCP, planner: Planner, position: np.ndarray, ground_velocity:
         x[m.heading_index] = float(np.arctan2(w[1], w[0]))
     ix, iy = m.position_index
     x[ix], x[iy] = position
+    i_d = depth_index(m)
+    if depth_m is not None and i_d is not None:
+        x[i_d] = float(depth_m)
     return x, u
+
+
+def line_depth_fn(ocp: OCP, depth_m: float | None = None) -> Any:
+    """The depth (m, positive down) of a survey line's steady end states at a point, or None for a
+    planar vehicle: mid-band above the seabed with an altitude band (as the mission's start and goal
+    depths, missions.parts.apply_depth), else ``depth_m`` (the survey's depth; default the start's)."""
+    i_d = depth_index(ocp.model)
+    if i_d is None:
+        return None
+    alt = ocp.constraints.altitude
+    if alt is not None:
+        mid = 0.5 * (alt.min_m + alt.max_m)
+        return lambda p: float(alt.seabed.depth_at([np.asarray(p, float)])[0]) - mid
+    d = float(depth_m) if depth_m is not None else float(ocp.initial.values.get(ocp.model.states[i_d].name, 0.0))
+    return lambda p: d
 
 
 def _as_boundary(ocp: OCP, x: np.ndarray) -> Boundary:
@@ -77,6 +107,9 @@ class Transition:
     """Rounded relative geometry (displacement, start and end headings): equal shapes share a seed."""
     box_m: tuple[tuple[float, float], tuple[float, float]]
     """x and y range of the transition's neighbourhood (for the local current fit)."""
+    corridor: OperatingArea | None = None
+    """A corridor about a survey line to keep to (the stop at the end of the last line, for a
+    vehicle with depth over terrain); None: the mission's own operating area."""
 
 
 @dataclass(frozen=True)
@@ -102,6 +135,14 @@ class SurveySettings:
     window (about 40 % cheaper per IPOPT iteration than the gridded B-spline); it is verified in
     the real field either way, and re-solved there, from the fitted plan, if the fit's residual
     makes it miss."""
+    line_corridor_m: float = 1.0
+    """Vehicles with depth over terrain: the half-width (m) of the corridor about a survey line
+    that its seabed-following collocation OCP keeps to (an operating area, checked on the
+    re-simulated samples to the 5 cm position tolerance)."""
+    line_seconds_per_interval: float = 15.0
+    """Vehicles with depth over terrain: one collocation interval of a line per this many seconds."""
+    line_min_intervals: int = 20
+    """Vehicles with depth over terrain: fewest collocation intervals of a line."""
 
 
 def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None,
@@ -114,6 +155,11 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     one from its predecessor, translated, with its multipliers. Chains run in worker processes
     when there are many transitions and cores; the results do not depend on it. Each
     transition is verified by re-simulation in the real current.
+
+    A vehicle with a depth state over terrain (an altitude band) flies each line as a
+    seabed-following collocation OCP in a corridor about it (module docstring), verified alike;
+    the per-leg energy with its heave share is in ``stats.extra["survey_leg_energy"]`` and the
+    legs' totals in ``objective_terms`` (:func:`leg_energy_report`).
     """
     t_wall = time.perf_counter()
     ss = settings or SurveySettings()
@@ -127,6 +173,12 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     # transition's own mesh only if its re-simulation asks for it.
     opts = replace(opts, collocation=replace(opts.collocation, intervals=ss.turn_intervals))
     n = pat.n_legs
+    depth_of = line_depth_fn(ocp, getattr(getattr(built, "mission", None) and built.mission.geometry, "depth_m", None))
+    follow = depth_of is not None and ocp.constraints.altitude is not None
+
+    def state(p: Any, v: np.ndarray, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        return leg_state(ocp, planner, p, v, t_s, depth_of(p) if depth_of is not None else None)
+
     ends = [(np.asarray(a, float), np.asarray(b, float)) for a, b in pat.legs]
     durs = np.asarray(legs.durations_s, float)
     ground = [(b - a) / d for (a, b), d in zip(ends, durs, strict=True)]
@@ -140,7 +192,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     t = ocp.t0_s
     x_prev = ocp.start_vector()
     for i in range(n):
-        x_leg0, u_leg = leg_state(ocp, planner, ends[i][0], ground[i], t + (first_s if i == 0 else 0.0))
+        x_leg0, u_leg = state(ends[i][0], ground[i], t + (first_s if i == 0 else 0.0))
         dur = first_s if i == 0 else float(turns_s[i - 1])
         transitions.append(_transition(m, "approach" if i == 0 else f"turn{i - 1}", x_prev,
                                        _as_boundary(ocp, x_leg0).values, dur, t, radius))
@@ -148,7 +200,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         t += dur
         pieces.append(("leg", (i, t, durs[i], x_leg0, u_leg)))
         t += durs[i]
-        x_prev, _ = leg_state(ocp, planner, ends[i][1], ground[i], t)
+        x_prev, _ = state(ends[i][1], ground[i], t)
     goal = dict(ocp.final.values)
     ix, iy = m.position_index
     p_from = np.array([x_prev[ix], x_prev[iy]])
@@ -163,7 +215,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         v_g = e * speed
         t_end = ss.end_length_m / speed
         p1, p2 = p_from + e * ss.end_length_m, p_goal - e * ss.end_length_m
-        x1, u1 = leg_state(ocp, planner, p1, v_g, t + t_end)
+        x1, u1 = state(p1, v_g, t + t_end)
         transitions.append(_transition(m, "recovery turn", x_prev, _as_boundary(ocp, x1).values, t_end, t, radius))
         pieces.append(("transition", len(transitions) - 1))
         t += t_end
@@ -171,7 +223,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         ground.append(v_g)
         pieces.append(("cruise", (len(ground) - 1, t, cruise_s, x1, u1)))
         t += cruise_s
-        x2, _ = leg_state(ocp, planner, p2, v_g, t)
+        x2, _ = state(p2, v_g, t)
         transitions.append(_transition(m, "recovery stop", x2, goal, t_end, t, radius))
         pieces.append(("transition", len(transitions) - 1))
         t += t_end
@@ -187,14 +239,29 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         short = d_leg - stop_m / speed_leg
         pieces[-1] = (kind, (i, t0_leg, short, x0_leg, u0_leg))
         t = t0_leg + short
-        x_stop, _ = leg_state(ocp, planner, np.asarray(ends[i][1]) - v_leg / speed_leg * stop_m, v_leg, t)
+        x_stop, _ = state(np.asarray(ends[i][1]) - v_leg / speed_leg * stop_m, v_leg, t)
         transitions.append(_transition(m, "recovery stop", x_stop, goal, stop_s, t, radius))
+        if follow:  # the stop flies the rest of the line: in its corridor, like the line
+            ix_, iy_ = m.position_index
+            transitions[-1] = replace(transitions[-1], corridor=line_corridor(
+                np.array([x_stop[ix_], x_stop[iy_]]), np.asarray(ends[i][1], float), ss.line_corridor_m))
         pieces.append(("transition", len(transitions) - 1))
         t += stop_s
     else:
         transitions.append(_transition(m, "recovery", x_prev, goal, last_s, t, radius))
         pieces.append(("transition", len(transitions) - 1))
         t += last_s
+    lines: list[Line] = []
+    if follow:
+        # over terrain the lines are OCPs of their own, between the transitions' steady states
+        for k, (kind, item) in enumerate(pieces):
+            if kind in ("leg", "cruise"):
+                i, t0_line, d_line, x0_line, u0_line = item
+                x_end = transitions[pieces[k + 1][1]].x_from  # the next transition starts where it ends
+                lines.append(Line(name=f"leg{i}" if kind == "leg" else "recovery cruise", kind=kind, index=i,
+                                  x_from=np.asarray(x0_line, float), u_from=np.asarray(u0_line, float),
+                                  x_to=np.asarray(x_end, float), duration_s=float(d_line), t0_s=float(t0_line)))
+                pieces[k] = ("line", len(lines) - 1)
     # -- solve: one chain per shape, each transition seeded from the previous one of its chain
     context = _Context(model=m, current=ocp.current, constraints=ocp.constraints, radius_m=radius,
                        options=opts, settings=ss)
@@ -208,27 +275,36 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
                       strict=True):
         results.update(zip(ks, rs, strict=True))
     segs = [results[k] for k in range(len(transitions))]
+    line_res = [solve_line(context, ln, planner) for ln in lines]
     worst = "optimal"
     notes: list[str] = []
-    for tr, r in zip(transitions, segs, strict=True):
+    for tr, r in [*zip(transitions, segs, strict=True), *zip(lines, line_res, strict=True)]:
         if STATUS_ORDER.index(r.status) > STATUS_ORDER.index(worst):
             worst = r.status
         if not r.success:
             notes.append(f"{tr.name} ended {r.status}: {r.message}")
-    assembled = [("transition", (segs[item], transitions[item].duration_s)) if kind == "transition" else (kind, item)
-                 for kind, item in pieces]
-    traj, legs_energy_J = _assemble(ocp, planner, assembled, ground)
-    cert = _certificate(segs)
-    stats = SolverStats(method=f"survey: {n} constant-speed legs + {len(segs)} collocation transitions",
-                        iterations=sum(s.stats.iterations for s in segs),
-                        build_time_s=sum(s.stats.build_time_s for s in segs),
-                        solve_time_s=sum(s.stats.solve_time_s for s in segs),
-                        reused_problem=any(s.stats.reused_problem for s in segs),
+    assembled = [("transition", (segs[item], transitions[item].duration_s)) if kind == "transition" else
+                 ("line", (line_res[item], lines[item].duration_s, lines[item].kind == "leg")) if kind == "line"
+                 else (kind, item) for kind, item in pieces]
+    spans: list[tuple[int, int]] = []
+    traj, legs_energy_J = _assemble(ocp, planner, assembled, ground, spans)
+    solved = [*segs, *line_res]
+    cert = _certificate(solved, planned_lines=bool(lines))
+    legs_how = "seabed-following collocation legs" if lines else "constant-speed legs"
+    stats = SolverStats(method=f"survey: {n} {legs_how} + {len(segs)} collocation transitions",
+                        iterations=sum(s.stats.iterations for s in solved),
+                        build_time_s=sum(s.stats.build_time_s for s in solved),
+                        solve_time_s=sum(s.stats.solve_time_s for s in solved),
+                        reused_problem=any(s.stats.reused_problem for s in solved),
                         extra={"legs": n, "transitions": len(segs), "wall_time_s": time.perf_counter() - t_wall,
                                "transition_statuses": [s.status for s in segs], "workers": workers,
                                "chains": len(order)})
-    res = PlanResult(status=worst, message=f"survey of {n} legs: transitions {worst} "
-                     f"({sum(s.success for s in segs)}/{len(segs)} verified)",
+    if lines:
+        stats.extra["line_statuses"] = [r.status for r in line_res]
+        stats.extra["line_iterations"] = [r.stats.iterations for r in line_res]
+    what = f"transitions and lines {worst} ({sum(s.success for s in solved)}/{len(solved)} verified)" if lines \
+        else f"transitions {worst} ({sum(s.success for s in segs)}/{len(segs)} verified)"
+    res = PlanResult(status=worst, message=f"survey of {n} legs: {what}",
                      objective=traj.total_energy_J if traj is not None else float("nan"), trajectory=traj,
                      stats=stats, certificate=cert, diagnosis=notes,
                      objective_terms={"energy_J": traj.total_energy_J if traj is not None else float("nan"),
@@ -242,6 +318,15 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     res.verification = _survey_verification(transitions, segs)
     res.attempts = [{"transition": tr.name, **a} for tr, s in zip(transitions, segs, strict=True)
                     for a in s.attempts]
+    if lines:
+        lv = [s.accuracy.get("max_constraint_violation", {}).get("dynamics", 0.0) for s in line_res]
+        res.accuracy["max_line_dynamics_violation"] = max(lv) if lv else None
+        res.verification = _with_lines_verification(res.verification, lines, line_res)
+        res.attempts += [{"line": ln.name, **a} for ln, s in zip(lines, line_res, strict=True) for a in s.attempts]
+    if depth_of is not None and traj is not None:
+        per_leg, totals = leg_energy_report(ocp, traj, pieces, spans, ends, lines, line_res)
+        res.stats.extra["survey_leg_energy"] = per_leg
+        res.objective_terms.update(totals)
     return res
 
 
@@ -288,11 +373,13 @@ def _transition_ocp(ctx: _Context, tr: Transition) -> tuple[OCP, Any]:
     """The transition's OCP (in the local affine current) and the real field to verify it in."""
     m = ctx.model
     cons = ctx.constraints
+    if tr.corridor is not None:
+        cons = replace(cons, operating_area=tr.corridor)
     timing = Timing(tr.duration_s)
     if cons.min_turn_radius_m is not None:  # a radius to respect: free time up to twice the nominal
         timing = Timing(duration_s=tr.duration_s, free=True, min_s=tr.duration_s / 1.15, max_s=2.0 * tr.duration_s)
     current, verify_in = ctx.current, None
-    if ctx.current is not None and ctx.settings.local_current:
+    if ctx.current is not None and ctx.settings.local_current and ctx.current.point_dims == 2:
         current = QuadraticCurrent.fit(ctx.current, tr.box_m[0], tr.box_m[1], (tr.t0_s, tr.t0_s + tr.duration_s))
         verify_in = ctx.current
     seg = OCP(model=m, initial=Boundary({s.name: float(tr.x_from[i]) for i, s in enumerate(m.states)}),
@@ -332,8 +419,32 @@ def _dubins_guess(ctx: _Context, planner: Planner, seg: OCP, tr: Transition) -> 
                     x[:, i] = np.interp(speed, grid, fx[:, i])
             for j in range(m.nu):
                 u[:, j] = np.interp(speed, grid, fu[:, j])
+    _fill_depth(seg, t, x, tr.x_from, tr.final)
     x_lb, x_ub, u_lb, u_ub = seg.bounds()
     return Guess(t_s=t, x=np.clip(x, x_lb, x_ub), u=np.clip(u, u_lb, u_ub), duration_s=T)
+
+
+def _fill_depth(seg: OCP, t: np.ndarray, x: np.ndarray, x_from: np.ndarray, final: dict[str, float]) -> None:
+    """A guess's depth (in place) for a vehicle with a depth state, from ``x_from``'s depth to
+    ``final``'s: following the seabed at mid-band with an altitude band, else
+    linear; the heave speed to match. Nothing for a planar vehicle."""
+    m = seg.model
+    i_d = depth_index(m)
+    if i_d is None or len(t) < 2:
+        return
+    d0 = float(x_from[i_d])
+    d1 = float(final.get(m.states[i_d].name, d0))
+    sgm = (t - t[0]) / max(float(t[-1] - t[0]), 1e-9)
+    depth = d0 + (d1 - d0) * sgm
+    alt = seg.constraints.altitude
+    if alt is not None:
+        ix, iy = m.position_index
+        follow = alt.seabed.depth_at(np.column_stack([x[:, ix], x[:, iy]])) - 0.5 * (alt.min_m + alt.max_m)
+        depth = follow + (d0 - follow[0]) * (1 - sgm) + (d1 - follow[-1]) * sgm
+    x[:, i_d] = depth
+    heave = m.options.get("heave_state")
+    if isinstance(heave, str):
+        x[:, m.state_index(heave)] = -np.gradient(depth, t)
 
 
 def _seed_arrays(m: Any, rep: PlanResult, tr: Transition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -357,20 +468,130 @@ def solve_transition(ctx: _Context, tr: Transition, previous: PlanResult | None,
                    collocation=replace(ctx.options.collocation, intervals=intervals))
     if previous is not None and previous.trajectory is not None:
         t, x, u = _seed_arrays(seg.model, previous, tr)
+        _fill_depth(seg, t, x, tr.x_from, tr.final)  # a vehicle with depth: the depth of this place
         r = planner.plan(seg, opts, guess=Guess(t_s=t, x=x, u=u, duration_s=tr.duration_s), warm=previous)
+    elif tr.corridor is not None:
+        r = planner.plan(seg, opts, guess=_stop_guess(seg, tr))
     else:
         r = planner.plan(seg, opts, guess=_dubins_guess(ctx, planner, seg, tr))
+    return _in_real_field(planner, seg, opts, r, verify_in, tr.duration_s)
+
+
+def _stop_guess(seg: OCP, tr: Transition, n: int = 121) -> Guess:
+    """A stop along a line: a linear slow-down from the line's speed to rest at the goal (the
+    distance 2 L (t/T) - L (t/T)^2), the other states blended from the start's to the goal's."""
+    m = seg.model
+    T = tr.duration_s
+    t = np.linspace(0.0, T, n)
+    tau = t / T
+    x1 = np.array([tr.final.get(st.name, tr.x_from[i]) for i, st in enumerate(m.states)])
+    x = (1 - tau)[:, None] * tr.x_from[None, :] + tau[:, None] * x1[None, :]
+    prog = 2 * tau - tau**2
+    ix, iy = m.position_index
+    for i in (ix, iy):
+        x[:, i] = tr.x_from[i] + (x1[i] - tr.x_from[i]) * prog
+    if m.heading_index is not None:
+        x[:, m.heading_index] = tr.x_from[m.heading_index]
+    _fill_depth(seg, t, x, tr.x_from, tr.final)
+    x_lb, x_ub, _, _ = seg.bounds()
+    return Guess(t_s=t, x=np.clip(x, x_lb, x_ub), u=np.zeros((n, m.nu)), duration_s=T)
+
+
+def _in_real_field(planner: Planner, seg: OCP, opts: PlanOptions, r: PlanResult, verify_in: Any,
+                   duration_s: float) -> PlanResult:
+    """``r`` unless the local fit's residual made it miss: then solved in the real field from it."""
     if verify_in is not None and r.status == "inaccurate" and r.trajectory is not None:
-        # the local fit's residual made it miss: solve in the real field from the fitted plan
         real = replace(seg, current=verify_in)
         fitted = r
         tr_ = fitted.trajectory
         t_u, keep = np.unique(np.asarray(tr_.t_s, float), return_index=True)
-        g = Guess(t_s=t_u - t_u[0], x=np.asarray(tr_.x)[keep], u=np.asarray(tr_.u)[keep], duration_s=tr.duration_s)
+        g = Guess(t_s=t_u - t_u[0], x=np.asarray(tr_.x)[keep], u=np.asarray(tr_.u)[keep], duration_s=duration_s)
         r = planner.plan(real, replace(opts, verify_in=None), guess=g)
         r.attempts = [*fitted.attempts, *[{**a, "strategy": f"in the real current: {a['strategy']}"}
                                           for a in r.attempts]]
         r.stats.iterations += fitted.stats.iterations
+    return r
+
+
+@dataclass(frozen=True)
+class Line:
+    """A survey line (or the recovery's cruise) of a vehicle with depth over terrain, planned as a
+    collocation OCP of its own between two steady states (plain data)."""
+
+    name: str
+    kind: str
+    """'leg' (a survey line) or 'cruise' (the recovery's straight run)."""
+    index: int
+    """The survey leg's number (for a cruise: its ground-velocity slot)."""
+    x_from: np.ndarray
+    u_from: np.ndarray
+    x_to: np.ndarray
+    duration_s: float
+    t0_s: float
+
+
+def line_corridor(a: np.ndarray, b: np.ndarray, half_width_m: float) -> OperatingArea:
+    """The rectangle ``half_width_m`` either side of the segment a-b (and as far beyond its ends),
+    counter-clockwise: the operating area a line's OCP keeps to."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    e = d / max(float(np.hypot(*d)), 1e-9)
+    nrm = np.array([-e[1], e[0]])
+    w = float(half_width_m)
+    p0, p1 = a - w * e, b + w * e
+    verts = (p0 - w * nrm, p1 - w * nrm, p1 + w * nrm, p0 + w * nrm)
+    return OperatingArea(vertices_m=tuple((float(v[0]), float(v[1])) for v in verts))
+
+
+def _line_ocp(ctx: _Context, ln: Line) -> tuple[OCP, Any]:
+    """The line's OCP (corridor, altitude band, the local current fit) and the field to verify it in."""
+    m = ctx.model
+    ix, iy = m.position_index
+    a, b = np.array([ln.x_from[ix], ln.x_from[iy]]), np.array([ln.x_to[ix], ln.x_to[iy]])
+    cons = replace(ctx.constraints, operating_area=line_corridor(a, b, ctx.settings.line_corridor_m))
+    current, verify_in = ctx.current, None
+    if ctx.current is not None and ctx.settings.local_current and ctx.current.point_dims == 2:
+        reach = max(0.25 * float(np.hypot(*(b - a))), 20.0)
+        lo, hi = np.minimum(a, b) - reach, np.maximum(a, b) + reach
+        current = QuadraticCurrent.fit(ctx.current, (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1])),
+                                       (ln.t0_s, ln.t0_s + ln.duration_s))
+        verify_in = ctx.current
+    seg = OCP(model=m, initial=_as_boundary_of(m, ln.x_from), final=_as_boundary_of(m, ln.x_to),
+              objective=TRANSITION_OBJECTIVE, timing=Timing(ln.duration_s), current=current, constraints=cons,
+              t0_s=ln.t0_s, name=ln.name)
+    return seg.validate(), verify_in
+
+
+def _as_boundary_of(m: Any, x: np.ndarray) -> Boundary:
+    return Boundary({s.name: float(x[i]) for i, s in enumerate(m.states)})
+
+
+def _line_guess(seg: OCP, ln: Line, n: int = 121) -> Guess:
+    """Along the line at constant ground speed, the steady states blended from one end to the
+    other, the depth following the seabed at mid-band."""
+    m = seg.model
+    t = np.linspace(0.0, ln.duration_s, n)
+    sgm = (t / ln.duration_s)[:, None]
+    x = (1 - sgm) * ln.x_from[None, :] + sgm * ln.x_to[None, :]
+    ih = m.heading_index
+    if ih is not None:
+        x[:, ih] = ln.x_from[ih] + _wrap(float(ln.x_to[ih] - ln.x_from[ih])) * sgm[:, 0]
+    _fill_depth(seg, t, x, ln.x_from, _as_boundary_of(m, ln.x_to).values)
+    u = np.tile(ln.u_from, (n, 1))
+    x_lb, x_ub, u_lb, u_ub = seg.bounds()
+    return Guess(t_s=t, x=np.clip(x, x_lb, x_ub), u=np.clip(u, u_lb, u_ub), duration_s=ln.duration_s)
+
+
+def solve_line(ctx: _Context, ln: Line, planner: Planner) -> PlanResult:
+    """Plan one seabed-following line, verified in the real field (altitude band and corridor
+    on the re-simulated samples)."""
+    seg, verify_in = _line_ocp(ctx, ln)
+    ss = ctx.settings
+    intervals = max(ss.line_min_intervals, min(400, math.ceil(ln.duration_s / ss.line_seconds_per_interval)))
+    opts = replace(ctx.options, verify_in=verify_in, collocation=replace(ctx.options.collocation, intervals=intervals))
+    r = planner.plan(seg, opts, guess=_line_guess(seg, ln))
+    r = _in_real_field(planner, seg, opts, r, verify_in, ln.duration_s)
+    r.warm = None
     return r
 
 
@@ -455,9 +676,10 @@ def _leg_samples(ocp: OCP, leg: tuple, ground: list[np.ndarray], n: int = 21):
     return ts, xs, us
 
 
-def _assemble(ocp: OCP, planner: Planner, pieces: list,
-              ground: list[np.ndarray]) -> tuple[Trajectory | None, float]:
+def _assemble(ocp: OCP, planner: Planner, pieces: list, ground: list[np.ndarray],
+              spans: list[tuple[int, int]] | None = None) -> tuple[Trajectory | None, float]:
     """The whole trajectory in time order, and the electrical energy of the legs alone (J).
+    ``spans`` (if given) receives each piece's first and last sample index in the trajectory.
 
     A transition whose duration was free (a turn radius to respect) may end later than its
     nominal duration; everything after it is shifted by the difference (the legs' steady states
@@ -468,9 +690,11 @@ def _assemble(ocp: OCP, planner: Planner, pieces: list,
     acc = np.zeros(4)
     legs_J = 0.0
     shift = 0.0
+    count = 0
     for kind, item in pieces:
-        if kind == "transition":
-            r, nominal_s = item
+        first = max(count - 1, 0)
+        if kind in ("transition", "line"):
+            r, nominal_s = item[0], item[1]
             tr = r.trajectory
             if tr is None:
                 return None, float("nan")
@@ -480,10 +704,12 @@ def _assemble(ocp: OCP, planner: Planner, pieces: list,
             P.append(tr.power_W[sl]); O.append(tr.outputs[sl])  # noqa: E702
             E.append(tr.energy_J[sl] + acc)
             acc = acc + tr.energy_J[-1]
+            if kind == "line" and item[2]:  # a survey line planned over terrain
+                legs_J += float(tr.energy_J[-1][0])
         else:
             ts, xs, us = _leg_samples(ocp, item, ground)
             ts = ts + shift
-            pos = np.vstack([xs[:, m.position_index[0]], xs[:, m.position_index[1]]])
+            pos = m.current_point(xs.T, ocp.current)
             vc = ocp.current.velocity(pos, ts) if ocp.current is not None else np.zeros((2, len(ts)))
             pw = np.asarray(m.power.map(len(ts))(xs.T, us.T, vc)).T
             out = np.asarray(m.outputs.map(len(ts))(xs.T, us.T, vc)).T.reshape(len(ts), -1)
@@ -493,6 +719,9 @@ def _assemble(ocp: OCP, planner: Planner, pieces: list,
             acc = acc + cum[-1]
             if kind == "leg":  # a survey line (the recovery's cruise is part of the transitions)
                 legs_J += float(cum[-1][0])
+        count += len(T[-1])
+        if spans is not None:
+            spans.append((first, count - 1))
     return Trajectory(model_id=m.id, t_s=np.concatenate(T), x=np.vstack(X), u=np.vstack(U),
                       power_W=np.vstack(P), energy_J=np.vstack(E), outputs=np.vstack(O), states=m.states,
                       controls=m.controls, output_names=m.output_names,
@@ -500,10 +729,19 @@ def _assemble(ocp: OCP, planner: Planner, pieces: list,
                             "current": ocp.current.spec() if ocp.current else None}), legs_J
 
 
-def _certificate(segs: list[PlanResult]) -> Certificate | None:
+def _certificate(segs: list[PlanResult], planned_lines: bool = False) -> Certificate | None:
     certs = [s.certificate for s in segs if s.certificate is not None]
     if not certs:
         return None
+    if planned_lines:
+        note = (f"worst case over the {len(certs)} collocation transitions and seabed-following lines")
+        return Certificate(
+            hamiltonian_mean=float("nan"),
+            hamiltonian_variation=max(c.hamiltonian_variation for c in certs),
+            hamiltonian_variation_all=max(c.hamiltonian_variation_all for c in certs),
+            hamiltonian_expected_constant=False,
+            stationarity_residual=max(c.stationarity_residual for c in certs),
+            costate_residual=max(c.costate_residual for c in certs), notes=[note])
     return Certificate(
         hamiltonian_mean=float("nan"),
         hamiltonian_variation=max(c.hamiltonian_variation for c in certs),
@@ -514,3 +752,89 @@ def _certificate(segs: list[PlanResult]) -> Certificate | None:
         notes=[f"worst case over the {len(certs)} collocation transitions; the legs are steady states "
                "(constant speed and heading, optimal in duration by the convex program)"],
     )
+
+
+def _with_lines_verification(v: dict[str, Any], lines: list[Line], results: list[PlanResult]) -> dict[str, Any]:
+    """The survey's verification with the seabed-following lines' (each re-simulated in the real
+    field: the altitude band and the corridor on its samples)."""
+    per, failures = [], list(v.get("failures", []))
+    for ln, r in zip(lines, results, strict=True):
+        rv = r.verification or {}
+        per.append({"line": ln.name, "status": r.status, "passed": bool(rv.get("passed", False)),
+                    "goal_position_error_m": rv.get("goal_position_error_m"),
+                    "max_bound_violation": rv.get("max_bound_violation")})
+        failures += [f"{ln.name}: {f}" for f in rv.get("failures", [])]
+        if not rv:
+            failures.append(f"{ln.name}: not verified ({r.status})")
+    errs = [e for e in [v.get("goal_position_error_m"), *[p["goal_position_error_m"] for p in per]] if e is not None]
+    return {**v, "passed": not failures, "failures": failures, "lines": per,
+            "goal_position_error_m": max(errs) if errs else None,
+            "accuracy_measure": "every transition and every seabed-following line verified in the real current"}
+
+
+def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
+
+
+def leg_energy_report(ocp: OCP, traj: Trajectory, pieces: list, spans: list[tuple[int, int]],
+                      ends: list[tuple[np.ndarray, np.ndarray]], lines: list[Line],
+                      line_res: list[PlanResult]) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Per survey line, for a vehicle with depth (plain data): its time span, electrical energy
+    (total, propulsion, hotel: differences of the trajectory's cumulative energy, so the legs sum
+    to the legs' total), the vertical thrusters' propulsion (the model's
+    ``options["heave_power_output"]``, trapezoid over the line's samples) and its share of the
+    propulsion and of the total, the depth range flown, the seabed and altitude ranges under an
+    altitude band, and the largest distance from the line. Also the totals over the legs and over
+    the transitions (for ``objective_terms``)."""
+    m = ocp.model
+    t = np.asarray(traj.t_s, float)
+    E = np.asarray(traj.energy_J, float)
+    heave_name = m.options.get("heave_power_output")
+    heave = traj.output(heave_name) if isinstance(heave_name, str) else np.zeros(len(t))
+    i_d = depth_index(m)
+    ix, iy = m.position_index
+    alt = ocp.constraints.altitude
+    by_line = {ln.name: (ln, r) for ln, r in zip(lines, line_res, strict=True)}
+    legs: list[dict[str, Any]] = []
+    tot = {"E": 0.0, "P": 0.0, "H": 0.0}
+    trn = {"E": 0.0, "P": 0.0, "H": 0.0}
+    for (kind, item), (a, b) in zip(pieces, spans, strict=True):
+        sl = slice(a, b + 1)
+        e = E[b] - E[a]
+        h = _trapezoid(heave[sl], t[sl])
+        if kind == "leg" or (kind == "line" and lines[item].kind == "leg"):
+            i = item[0] if kind == "leg" else lines[item].index
+            p0, p1 = (np.asarray(v, float) for v in ends[i])
+            d = p1 - p0
+            e_dir = d / max(float(np.hypot(*d)), 1e-9)
+            pos = np.column_stack([traj.x[sl, ix], traj.x[sl, iy]])
+            cross = np.abs((pos - p0) @ np.array([-e_dir[1], e_dir[0]]))
+            depth = traj.x[sl, i_d]
+            row: dict[str, Any] = {
+                "leg": int(i), "method": "collocation, seabed-following" if kind == "line" else
+                "steady state at constant depth", "t_start_s": float(t[a]), "t_end_s": float(t[b]),
+                "length_m": float(np.hypot(*(pos[-1] - pos[0]))), "energy_J": float(e[0]), "propulsion_J": float(e[1]),
+                "hotel_J": float(e[3]), "heave_energy_J": h,
+                "heave_share_of_propulsion": h / float(e[1]) if e[1] > 0 else None,
+                "heave_share_of_total": h / float(e[0]) if e[0] > 0 else None,
+                "depth_m": [float(depth.min()), float(depth.max())],
+                "max_cross_track_m": float(cross.max())}
+            if alt is not None:
+                under = alt.seabed.depth_at(pos)
+                row["seabed_depth_m"] = [float(under.min()), float(under.max())]
+                row["altitude_m"] = [float((under - depth).min()), float((under - depth).max())]
+            if kind == "line":
+                _, r = by_line[lines[item].name]
+                row.update(status=r.status, iterations=int(r.stats.iterations),
+                           verified=bool((r.verification or {}).get("passed", False)))
+            legs.append(row)
+            acc = tot
+        else:
+            acc = trn
+        acc["E"] += float(e[0])
+        acc["P"] += float(e[1])
+        acc["H"] += h
+    totals = {"legs_propulsion_J": tot["P"], "legs_heave_energy_J": tot["H"],
+              "legs_heave_share_of_propulsion": tot["H"] / tot["P"] if tot["P"] > 0 else float("nan"),
+              "transitions_heave_energy_J": trn["H"]}
+    return legs, totals

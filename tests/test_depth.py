@@ -234,19 +234,46 @@ def test_altitude_band_over_a_seamount_holds_on_the_resimulated_plan(tmp_path: P
     assert any("altitude" in f for f in check.failures) and not check.bounds_hold
 
 
-def test_a_survey_with_depth_is_refused_until_its_legs_plan_depth(tmp_path: Path) -> None:
+def test_a_survey_with_depth_and_no_seabed_flies_its_lines_at_the_survey_depth(tmp_path: Path) -> None:
+    """abe_3d without limits.altitude: the lines are steady at the survey's depth_m (the approach
+    and the recovery change depth from the start's and to the goal's); an altitude_m alone, with no
+    seabed to hold it over, is refused naming limits.altitude. Over terrain: tests/test_depth_survey.py."""
     survey = TRANSIT.replace("""geometry:
   type: transit
   goal: {x_m: 200.0, y_m: 0.0, rest: true}""", """geometry:
   type: survey
   polygon_m: [[-100.0, -100.0], [100.0, -100.0], [100.0, 100.0], [-100.0, 100.0]]
   line_spacing_m: 100.0
+  orientation_deg: 0.0
   turn_radius_m: 25.0
   survey_speed_m_s: 0.5
   depth_m: 40.0""").replace("timing: {mode: fixed, duration_s: 500.0}\n", "")
+    out = plan_mission(survey, data_dir=tmp_path)
+    r = out.result
+    assert r.status == "optimal", r.message
+    tr = r.trajectory
+    assert tr.state("depth")[0] == pytest.approx(30.0) and tr.state("depth")[-1] == pytest.approx(50.0)
+    legs = out.document["depth"]["survey_legs"]
+    assert [leg["method"] for leg in legs] == ["steady state at constant depth"] * 2
+    m = out.ocp.model
+    idle = np.asarray(m.outputs(np.zeros(m.nx), np.zeros(m.nu), np.zeros(2))).ravel()[
+        [s.name for s in m.output_names].index("propulsion_heave")]  # the smoothing's floor, about 1 W
+    assert 0.0 <= idle < 2.0
+    for leg in legs:
+        on = (tr.t_s >= leg["t_start_s"]) & (tr.t_s <= leg["t_end_s"])
+        np.testing.assert_allclose(tr.state("depth")[on], 40.0, atol=1e-12)
+        # neutral trim: the vertical pair idles along the lines
+        assert leg["heave_energy_J"] == pytest.approx(idle * (leg["t_end_s"] - leg["t_start_s"]), rel=1e-6)
+    tot = out.document["depth"]["survey_legs_total"]  # the 20 m of depth change is the transitions' heave
+    assert tot["legs_heave_energy_J"] == pytest.approx(sum(leg["heave_energy_J"] for leg in legs), rel=1e-9)
+    assert tot["legs_heave_energy_J"] + tot["transitions_heave_energy_J"] == pytest.approx(
+        out.document["depth"]["heave_energy_J"], rel=1e-9)
+    assert tot["transitions_heave_energy_J"] > 2 * tot["legs_heave_energy_J"]
+    assert np.ptp(tr.state("depth")) == pytest.approx(20.0, abs=1e-4)
+    assert tr.state("depth").min() >= 25.0 - 1e-6 and tr.state("depth").max() <= 60.0 + 1e-6  # limits.depth.band_m
     with pytest.raises(MissionValidationError) as info:
-        build_ocp(parse_mission(survey), data_dir=tmp_path)
-    assert info.value.fields == ["geometry.type"]
+        build_ocp(parse_mission(survey.replace("depth_m: 40.0", "altitude_m: 20.0")), data_dir=tmp_path)
+    assert info.value.fields == ["limits.altitude"]
 
 
 def test_seabed_spline_through_the_grid_and_its_reading_of_gebco(tmp_path: Path) -> None:

@@ -126,7 +126,18 @@ def _document(result: PlanResult, ocp: OCP, mission: Any, built: Any, method: st
         doc["depth"] = depth
         if "altitude" in depth:
             doc["altitude"] = depth["altitude"]
+        legs_energy = (result.stats.extra or {}).get("survey_leg_energy")
+        if legs_energy is not None:  # a survey: each line's energy and its heave share
+            terms = result.objective_terms
+            depth["survey_legs"] = _plain(legs_energy)
+            depth["survey_legs_total"] = {k: _finite_or_none(terms.get(k)) for k in (
+                "legs_energy_J", "legs_propulsion_J", "legs_heave_energy_J", "legs_heave_share_of_propulsion",
+                "transitions_energy_J", "transitions_heave_energy_J")}
     return doc
+
+
+def _finite_or_none(v: Any) -> float | None:
+    return float(v) if v is not None and np.isfinite(v) else None
 
 
 def land_document(land: Any) -> dict[str, Any]:
