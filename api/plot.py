@@ -29,7 +29,7 @@ from matplotlib.patches import Circle, Polygon
 
 from api.exports.common import cumulative_energy_J, mission_geometry, plan_track
 from models.currents.base import CurrentField
-from models.currents.depth import planar_view
+from models.currents.depth import AtDepth, planar_view
 from models.errors import ModelInputError
 
 FIGSIZE_IN = (12.0, 9.0)
@@ -173,7 +173,8 @@ def _path_panel(ax: Axes, doc: dict[str, Any], track: Any, field: CurrentField |
             q = ax.quiver(gx.ravel(), gy.ravel(), v[0], v[1], speed, cmap="Blues", alpha=0.8, angles="xy",
                           clim=(-0.3 * vmax, vmax), zorder=1)
             ref = _nice(vmax)
-            ax.quiverkey(q, 0.06, 0.03, ref, f"current {ref:g} m/s (t = {t_mid_s:.0f} s)",
+            at = f", {field.depth_m:.0f} m deep" if isinstance(field, AtDepth) else ""
+            ax.quiverkey(q, 0.06, 0.03, ref, f"current {ref:g} m/s (t = {t_mid_s:.0f} s{at})",
                          labelpos="E", coordinates="axes", fontproperties={"size": 8})
     for (cx, cy), r in geo.keep_out_circles:
         ax.add_patch(Circle((cx, cy), r, facecolor="tab:red", alpha=0.25, edgecolor="tab:red", zorder=2))
@@ -338,7 +339,8 @@ def _controls_panel(ax: Axes, traj: dict[str, Any], t_s: np.ndarray, units: dict
         for key in keys:
             v = np.array([np.nan if x is None else x for x in controls[key]], dtype=float)
             lines += a.plot(t_s, v, color=next(colors), label=key)
-        a.set_ylabel(f"{'/'.join(k.removesuffix('_' + unit) for k in keys)} ({unit})")
+        names = "/".join(k.removesuffix("_" + unit) for k in keys)
+        a.set_ylabel(f"{names} ({unit})" if len(keys) <= 3 else f"{len(keys)} commands ({unit})")
         axes.append(a)
     if lines:
         ax.legend(lines, [ln.get_label() for ln in lines], loc="best", fontsize=8)

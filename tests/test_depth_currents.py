@@ -193,3 +193,31 @@ def test_a_3d_current_file_gives_the_same_choice_through_the_cli(tmp_path: Path)
     z = np.asarray(doc["trajectory"]["states"]["depth_m"])
     assert abs(float(np.mean(z)) - float(np.mean(analytic.trajectory.state("depth")))) < 1.0
     assert (tmp_path / "out" / "plan.png").stat().st_size > 10_000
+
+
+def test_the_depth_choice_through_the_http_api(tmp_path: Path) -> None:
+    """The real service: the 3-D file's mission plans optimal in the jet with a PNG export; choose
+    with a start depth is a 422 naming it."""
+    from fastapi.testclient import TestClient
+
+    from api.http import Settings, create_app
+    from missions.loader import safe_yaml_load
+
+    _jet_file(tmp_path / "jet3d.nc")
+    mission = safe_yaml_load(_mission("abe_3d", "{kind: gridded, path: jet3d.nc, depth_axis: true}", CHOOSE))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 't.db'}", state_dir=tmp_path, data_dir=tmp_path,
+                        sync_timeout_s=120.0)
+    with TestClient(create_app(settings)) as c:
+        bad = json.loads(json.dumps(mission))
+        bad["limits"]["depth"]["start_m"] = 30.0
+        r = c.post("/v1/plans", json=bad)
+        assert r.status_code == 422, r.text
+        assert "limits.depth.start_m" in r.text
+        r = c.post("/v1/plans", json=mission)
+        assert r.status_code == 201, r.text
+        plan = r.json()["plan"]
+        assert plan["status"] == "optimal"
+        depth = np.asarray(plan["trajectory"]["states"]["depth_m"])
+        assert abs(float(np.mean(depth)) - 65.0) < 2.0
+        png = c.get(f"/v1/plans/{r.json()['plan_id']}/export", params={"format": "png"})
+        assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
