@@ -7,9 +7,13 @@ Cases (full / quick):
   by ``api.service.batch.run_tasks`` on an embedded LocalCluster of 1 and of 2 single-threaded
   worker processes (each run on a fresh SQLite store; the loop's process and every worker first plan one small
   warm-up mission of another structure on a throwaway planner, so all start with the solver stack
-  loaded and their NLP caches cold). Records: wall time, speedup
-  (1 worker / 2 workers; target >= 1.7 on 2 cores), the per-task overhead of Dask and the store
-  ((1 worker - loop) / loop; target <= 10 %), the workers' busy fraction (the sum of the tasks'
+  loaded and their NLP caches cold). Side by side: both clusters stay up, and each block of BLOCK
+  (16) missions is planned by the loop, the 1-worker and the 2-worker cluster in turn (the order
+  reversed every other block), PASSES (2) passes in the full run, each from cold NLP caches (the
+  workers' planners dropped, a new loop planner). Records: the totals over all blocks, the
+  speedup (the median of the blocks' 1 worker / 2 workers; target >= 1.7 on 2 cores), the
+  per-task overhead of Dask and the store (the median of the blocks' (1 worker - loop) / loop;
+  target <= 10 %), the workers' busy fraction (the sum of the tasks'
   own wall times over workers x the run's wall time: 1 - it is the time Dask, the transfers and
   the store cost, a measure that a loaded machine distorts less than the ratios), and the NLP
   cache hit rate of the batch. On a machine other work loads, wall-clock ratios mean little; the
@@ -31,6 +35,7 @@ from __future__ import annotations
 import argparse
 import copy
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -50,6 +55,12 @@ from api.service.batch_spec import inline_only  # noqa: E402
 from api.service.batch_store import BatchStore  # noqa: E402
 
 CASE = "batch_muv_transits"
+BLOCK = 16
+"""Missions per block: the loop, 1 worker and 2 workers plan each block in turn, so the machine's
+drift (one run of the same loop varies by up to 15 % here, over minutes) cancels in the blocks'
+ratios."""
+PASSES = 2
+"""Full run: the 64 missions this many times, each pass from cold NLP caches."""
 
 
 def _transit() -> dict[str, Any]:
@@ -73,34 +84,71 @@ def _dask_run(tasks: list[Any], client: Any, workers: int) -> tuple[float, dict[
     """(wall s, the batch summary, plans stored) of ``tasks`` on ``client``'s ``workers``, on a fresh store."""
     with tempfile.TemporaryDirectory() as tmp:
         store = BatchStore(f"sqlite:///{Path(tmp) / 'bench.db'}")
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         report = run_tasks(client, tasks, store, f"bench-{workers}")
-        wall = time.perf_counter() - t0
+        wall, cpu_here = time.perf_counter() - t0, time.process_time() - c0
         summary = batch_summary(tasks, store, report)
         rows = store.plan_rows([t.key for t in tasks])
         busy = sum(float(r["meta"].get("wall_s", 0.0)) for r in rows.values())
         summary["worker_busy_fraction"] = busy / (workers * wall)
         summary["task_cpu_s"] = sum(float(r["meta"].get("cpu_s", 0.0)) for r in rows.values())
+        summary["client_cpu_s"] = cpu_here  # this process: the client, the store and the embedded scheduler
         stored = store.counts()["batch_plans"]
         store.close()
     return wall, summary, stored
 
 
-def _records(n: int, t_loop: float, c_loop: float, loop_ok: int, one: tuple, two: tuple) -> list[dict[str, Any]]:
-    (t1, s1, n1), (t2, s2, n2) = one, two
+def _reset_planners(dask_worker: Any) -> None:
+    """Drop this worker's planners (``client.run`` on each worker between repetitions): every
+    repetition starts with cold NLP caches, as the loop's fresh planner does."""
+    dask_worker._tidepath_planners = {}
+
+
+def _loop(tasks: list[Any], planner: Any) -> tuple[float, float, int]:
+    """(wall s, CPU s, verified plans) of the bare in-process loop over ``tasks`` on ``planner``."""
+    lib = library_dir()
+    t0, c0 = time.perf_counter(), time.process_time()
+    ok = sum(bool(plan_mission(t.mission, planner=planner, data_dir=lib).document["success"]) for t in tasks)
+    return time.perf_counter() - t0, time.process_time() - c0, ok
+
+
+def _median(values: list[float]) -> float:
+    return float(statistics.median(values))
+
+
+def _records(n: int, blocks: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The scaling case's records from the interleaved blocks: each configuration's total over all
+    blocks, the overhead as the median of the blocks' (1 worker - loop) / loop, the speedup as the
+    median of the blocks' 1 worker / 2 workers."""
+    def total(cfg: str, i: int = 0) -> float:
+        return float(sum(b[cfg][i] for b in blocks))
+
+    def summ(cfg: str, key: str) -> float:
+        return float(sum(b[cfg][1][key] for b in blocks))
+
+    over = [b["one"][0] / b["loop"][0] - 1 for b in blocks]
+    cpu_over = [b["one"][1]["task_cpu_s"] / b["loop"][1] - 1 for b in blocks]
+    speed = [b["one"][0] / b["two"][0] for b in blocks]
+    t_loop, t1, t2 = total("loop"), total("one"), total("two")
+    s1, s2 = blocks[-1]["one"][1], blocks[-1]["two"][1]
     load = os.getloadavg()[0]
+    m = len(blocks)
     return [
-        record(CASE, f"bare in-process loop, {n} missions", [t_loop], missions=n, verified=loop_ok,
-               per_task_s=t_loop / n, cpu_s=c_loop, load_average_1min=load),
-        record(CASE, f"Dask LocalCluster 1 worker, {n} missions", [t1], missions=n, stored=n1,
-               verified=s1["succeeded"], per_task_s=t1 / n, overhead_vs_loop=(t1 - t_loop) / t_loop,
-               overhead_target_max=0.10, task_cpu_s=s1["task_cpu_s"],
-               cpu_overhead_vs_loop=s1["task_cpu_s"] / c_loop - 1,
-               worker_busy_fraction=s1["worker_busy_fraction"],
+        record(CASE, f"bare in-process loop, {n} missions x {m // max(1, n // BLOCK)} passes", [t_loop], missions=n,
+               blocks=m, verified=sum(b["loop"][2] for b in blocks), cpu_s=total("loop", 1),
+               load_average_1min=load),
+        record(CASE, "Dask LocalCluster 1 worker, the same missions", [t1], blocks=m,
+               stored=sum(b["one"][2] for b in blocks), overhead_vs_loop=_median(over),
+               overhead_vs_loop_blocks=over, overhead_of_totals=t1 / t_loop - 1, overhead_target_max=0.10,
+               task_cpu_s=summ("one", "task_cpu_s"), cpu_overhead_vs_loop=_median(cpu_over),
+               client_cpu_s=summ("one", "client_cpu_s"),
+               worker_busy_fraction=_median([b["one"][1]["worker_busy_fraction"] for b in blocks]),
                cache_hit_rate=s1["cache"]["hit_rate"], plan_reuse_rate=s1["cache"]["plan_reuse_rate"]),
-        record(CASE, f"Dask LocalCluster 2 workers, {n} missions", [t2], missions=n, stored=n2,
-               verified=s2["succeeded"], per_task_s=t2 / n, speedup_vs_1_worker=t1 / t2, speedup_target_min=1.7,
-               worker_busy_fraction=s2["worker_busy_fraction"],
+        record(CASE, "Dask LocalCluster 2 workers, the same missions", [t2], blocks=m,
+               stored=sum(b["two"][2] for b in blocks), speedup_vs_1_worker=_median(speed),
+               speedup_blocks=speed, speedup_of_totals=t1 / t2, speedup_target_min=1.7,
+               task_cpu_s=summ("two", "task_cpu_s"), client_cpu_s=summ("two", "client_cpu_s"),
+               worker_busy_fraction=_median([b["two"][1]["worker_busy_fraction"] for b in blocks]),
                cache_hit_rate=s2["cache"]["hit_rate"], plan_reuse_rate=s2["cache"]["plan_reuse_rate"]),
     ]
 
@@ -127,23 +175,30 @@ def ensemble(quick: bool, client: Any) -> list[dict[str, Any]]:
 
 
 def run(quick: bool) -> list[dict[str, Any]]:
-    """Every case: the loop, 1 worker, 2 workers (the same missions), then the ensemble on the 2 workers."""
+    """The scaling case, interleaved: per block of missions the loop, 1 worker and 2 workers in
+    turn (the order reversed every other block), every pass from cold NLP caches; then the ensemble
+    on the 2 workers."""
     lib = library_dir()
     tasks = prepare_spec(_spec(quick), data_dir=lib, loader=inline_only).tasks
     n = len(tasks)
     _warm_up()
-    planner = new_planner()
-    t0, c0 = time.perf_counter(), time.process_time()
-    loop_ok = sum(bool(plan_mission(t.mission, planner=planner, data_dir=lib).document["success"]) for t in tasks)
-    t_loop, c_loop = time.perf_counter() - t0, time.process_time() - c0
-    with dask_client(None, 1) as client:
-        client.run(_warm_up)
-        one = _dask_run(tasks, client, 1)
-    with dask_client(None, 2) as client:
-        client.run(_warm_up)
-        two = _dask_run(tasks, client, 2)
-        ens = ensemble(quick, client)
-    return _records(n, t_loop, c_loop, loop_ok, one, two) + ens
+    blocks: list[dict[str, Any]] = []
+    with dask_client(None, 1) as one, dask_client(None, 2) as two:
+        one.run(_warm_up)
+        two.run(_warm_up)
+        for _ in range(1 if quick else PASSES):
+            planner = new_planner()  # cold caches for every pass, on every side
+            one.run(_reset_planners)
+            two.run(_reset_planners)
+            for k, b0 in enumerate(range(0, n, BLOCK)):
+                block = tasks[b0:b0 + BLOCK]
+                runs = {"loop": lambda block=block, planner=planner: _loop(block, planner),
+                        "one": lambda block=block: _dask_run(block, one, 1),
+                        "two": lambda block=block: _dask_run(block, two, 2)}
+                order = list(runs) if k % 2 == 0 else list(reversed(runs))
+                blocks.append({name: runs[name]() for name in order})
+        ens = ensemble(quick, two)
+    return _records(n, blocks) + ens
 
 
 def main(quick: bool = False) -> list[dict[str, Any]]:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from api.service.batch import run_tasks
+from api.service.batch import MALLOC_THRESHOLDS, run_tasks, solve_plan_task
 from api.service.batch_jobs import execute, prepare_spec, resume, status
 from api.service.batch_spec import expand_batch, file_loader, inline_only
 from api.service.batch_store import BatchStore
@@ -407,3 +407,26 @@ def test_an_ensemble_from_a_netcdf_member_dimension_splits_into_one_file_per_mem
         prepare_spec({**spec, "members": {"netcdf": "ens.nc", "dimension": "ensemble"}}, data_dir=tmp_path,
                      loader=inline_only)
     assert err.value.field == "members.dimension"
+
+
+def _malloc_environment(dask_worker: Any) -> dict[str, Any]:
+    import resource
+
+    return {**{k: os.environ.get(k) for k in MALLOC_THRESHOLDS},
+            "minflt": resource.getrusage(resource.RUSAGE_SELF).ru_minflt}
+
+
+def test_embedded_workers_keep_their_freed_memory_for_reuse(client: Any) -> None:
+    """Dask's nanny fixes MALLOC_TRIM_THRESHOLD_ at 64 kB, which made every large buffer of a solve a
+    fresh mapping (12,000 page faults per plan, docs/batch.md "Measured"): the embedded workers start
+    with tidepath's thresholds instead, and planning the same mission again faults few pages."""
+    envs = client.run(_malloc_environment)
+    assert envs and all({k: e[k] for k in MALLOC_THRESHOLDS} == MALLOC_THRESHOLDS for e in envs.values())
+    task = prepare_spec({"missions": [transit(60.0, 20.0)]}, data_dir=LIBRARY, loader=inline_only).tasks[0]
+    worker = next(iter(envs))
+    client.submit(solve_plan_task, task, pure=False, workers=[worker]).result()  # warm: caches and heap
+    before = client.run(_malloc_environment, workers=[worker])[worker]["minflt"]
+    for _ in range(3):
+        client.submit(solve_plan_task, task, pure=False, workers=[worker]).result()
+    after = client.run(_malloc_environment, workers=[worker])[worker]["minflt"]
+    assert (after - before) / 3 < 2000, after - before  # per plan: 34 here, 8,400 with the nanny's threshold

@@ -41,10 +41,20 @@ SCHEDULER_ENV = "TIDEPATH_DASK_SCHEDULER"
 """Environment variable naming an existing Dask scheduler (``tcp://host:8786``)."""
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 """The environment of embedded workers: one BLAS/OpenMP thread per process (see the Makefile)."""
-WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+MALLOC_THRESHOLDS = {"MALLOC_TRIM_THRESHOLD_": str(128 << 20), "MALLOC_MMAP_THRESHOLD_": str(32 << 20)}
+"""glibc malloc thresholds for worker processes (bytes). Dask's nanny starts workers with
+MALLOC_TRIM_THRESHOLD_=65536 (so they hand freed memory back to the OS); fixing it also stops glibc
+raising its mmap threshold, so every buffer of 128 kB or more that a solve allocates is a fresh
+mapping and every free of the heap's top returns pages: measured, 12,000 minor page faults per mUV
+plan in a worker against none in a plain process, and 15 % of the worker's CPU in the kernel. With
+these thresholds a worker keeps up to 128 MB free for reuse and maps only buffers of 32 MB or more."""
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 **{f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in MALLOC_THRESHOLDS.items()}}
 """Dask config of embedded workers: no statistical profiler (it samples the solving thread's stack every
-10 ms, holding the GIL; for these CPU-bound Python-and-CasADi tasks that is time taken from the solve).
-Remote workers: ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False dask worker ...``."""
+10 ms, holding the GIL; for these CPU-bound Python-and-CasADi tasks that is time taken from the solve),
+and the malloc thresholds above (set before the worker process starts: glibc reads them once).
+Remote workers: the same keys in a Dask config file on the worker machine (docs/batch.md, "A
+cluster on other machines"); environment variables cannot carry them: Dask lower-cases their keys."""
 
 Progress = Callable[[str, int, int], None]
 """progress(label, done, total)."""
@@ -103,8 +113,10 @@ def _worker_name() -> str:
 def solve_plan_task(task: PlanTask) -> dict[str, Any]:
     """Plan one task on this worker (the Dask task function). Plain data in and out.
 
-    Returns ``{"key", "ok": True, "document", "meta"}``, or ``{"key", "ok": False, "error"}`` when the
-    mission is invalid here (e.g. a current file missing on this worker's disk)."""
+    Returns ``{"key", "ok": True, "summary", "document_json", "meta"}``, or ``{"key", "ok": False,
+    "error"}`` when the mission is invalid here (e.g. a current file missing on this worker's disk).
+    The document travels as its JSON text, made here: the worker serialises it in parallel with the
+    others, and the client only writes it (its CPU is shared with the workers on a small machine)."""
     planner = worker_planner()
     hits0, lookups0 = planner.hits, planner.lookups
     t0, c0 = time.perf_counter(), time.process_time()
@@ -119,7 +131,9 @@ def solve_plan_task(task: PlanTask) -> dict[str, Any]:
             "cpu_s": time.process_time() - c0,
             "cache_hits": planner.hits - hits0, "cache_lookups": planner.lookups - lookups0,
             "reused_problem": bool((doc.get("stats") or {}).get("reused_problem")), "label": task.label}
-    return {"key": task.key, "ok": True, "document": doc, "meta": meta}
+    summary = {k: doc.get(k) for k in ("status", "success", "objective", "energy_J")}
+    return {"key": task.key, "ok": True, "summary": summary, "document_json": json.dumps(doc, allow_nan=False),
+            "meta": meta}
 
 
 # -- the cluster -----------------------------------------------------------------------------------
@@ -250,7 +264,7 @@ def run_tasks(client: Any, tasks: list[PlanTask], store: BatchStore, batch_id: s
                 res = {"key": key, "ok": False, "error": f"{by_key[key].label}: {type(exc).__name__}: {exc}"}
             fut.release()
             if res.get("ok"):
-                if store.put_plan(key, res["document"], res["meta"]):
+                if store.put_plan(key, res["summary"], res["meta"], document_json=res["document_json"]):
                     report.stored += 1
                 else:
                     report.duplicates += 1

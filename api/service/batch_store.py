@@ -110,12 +110,17 @@ class BatchStore:
         metadata.create_all(self.engine)
 
     # -- plans ---------------------------------------------------------------------------------
-    def put_plan(self, key: str, document: dict[str, Any], meta: dict[str, Any] | None = None) -> bool:
-        """Store a finished plan under its content key; False (nothing written) if the key is stored."""
+    def put_plan(self, key: str, document: dict[str, Any], meta: dict[str, Any] | None = None, *,
+                 document_json: str | None = None) -> bool:
+        """Store a finished plan under its content key; False (nothing written) if the key is stored.
+
+        ``document_json``: the document as JSON text already (a worker's); ``document`` then needs
+        only its status, success, objective and energy_J for the summary columns."""
         energy = (document.get("energy_J") or {}).get("total") if isinstance(document.get("energy_J"), dict) else None
+        text = document_json if document_json is not None else json.dumps(document, allow_nan=False)
         row = {"key": key, "created_at": _now(), "status": str(document.get("status")),
                "success": bool(document.get("success")), "objective": _finite(document.get("objective")),
-               "energy_J": _finite(energy), "document": json.dumps(document, allow_nan=False),
+               "energy_J": _finite(energy), "document": text,
                "meta": json.dumps(meta or {}, allow_nan=False, default=str)}
         try:
             with self.engine.begin() as conn:
