@@ -643,18 +643,23 @@ def _solve_chains(ctx: _Context, chains: list[list[Transition]], planner: Planne
         return list(pool.map(_work, chains))
 
 
-def _survey_verification(transitions: list[Transition], segs: list[PlanResult]) -> dict[str, Any]:
-    """The survey's verification: every transition's, in the real field."""
-    per = []
-    failures = []
-    for tr, r in zip(transitions, segs, strict=True):
+def _piece_checks(kind: str, pieces: list[Any], results: list[PlanResult]) -> tuple[list[dict], list[str]]:
+    """Each piece's verification summary (``kind``: 'transition' or 'line') and the failures, named."""
+    per, failures = [], []
+    for piece, r in zip(pieces, results, strict=True):
         v = r.verification or {}
-        per.append({"transition": tr.name, "status": r.status, "passed": bool(v.get("passed", False)),
+        per.append({kind: piece.name, "status": r.status, "passed": bool(v.get("passed", False)),
                     "goal_position_error_m": v.get("goal_position_error_m"),
                     "max_bound_violation": v.get("max_bound_violation")})
-        failures += [f"{tr.name}: {f}" for f in v.get("failures", [])]
+        failures += [f"{piece.name}: {f}" for f in v.get("failures", [])]
         if not v:
-            failures.append(f"{tr.name}: not verified ({r.status})")
+            failures.append(f"{piece.name}: not verified ({r.status})")
+    return per, failures
+
+
+def _survey_verification(transitions: list[Transition], segs: list[PlanResult]) -> dict[str, Any]:
+    """The survey's verification: every transition's, in the real field."""
+    per, failures = _piece_checks("transition", transitions, segs)
     errs = [p["goal_position_error_m"] for p in per if p["goal_position_error_m"] is not None]
     return {"passed": not failures, "failures": failures, "transitions": per,
             "goal_position_error_m": max(errs) if errs else None,
@@ -757,15 +762,8 @@ def _certificate(segs: list[PlanResult], planned_lines: bool = False) -> Certifi
 def _with_lines_verification(v: dict[str, Any], lines: list[Line], results: list[PlanResult]) -> dict[str, Any]:
     """The survey's verification with the seabed-following lines' (each re-simulated in the real
     field: the altitude band and the corridor on its samples)."""
-    per, failures = [], list(v.get("failures", []))
-    for ln, r in zip(lines, results, strict=True):
-        rv = r.verification or {}
-        per.append({"line": ln.name, "status": r.status, "passed": bool(rv.get("passed", False)),
-                    "goal_position_error_m": rv.get("goal_position_error_m"),
-                    "max_bound_violation": rv.get("max_bound_violation")})
-        failures += [f"{ln.name}: {f}" for f in rv.get("failures", [])]
-        if not rv:
-            failures.append(f"{ln.name}: not verified ({r.status})")
+    per, line_failures = _piece_checks("line", lines, results)
+    failures = [*v.get("failures", []), *line_failures]
     errs = [e for e in [v.get("goal_position_error_m"), *[p["goal_position_error_m"] for p in per]] if e is not None]
     return {**v, "passed": not failures, "failures": failures, "lines": per,
             "goal_position_error_m": max(errs) if errs else None,

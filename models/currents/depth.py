@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from models.currents.analytic import MAX_PLAUSIBLE_SPEED_M_S
+from models.currents.analytic import MAX_PLAUSIBLE_SPEED_M_S, _dataclass_from_spec, _dataclass_spec
 from models.currents.base import CurrentField, _check_spec_keys, _number, field_from_spec, register_field
 from models.errors import ModelInputError
 
@@ -81,15 +81,11 @@ class DepthJetCurrent(CurrentField):
                          np.hypot(self.east_m_s + self.jet_east_m_s, self.north_m_s + self.jet_north_m_s)))
 
     def spec(self) -> dict[str, Any]:
-        return {"kind": self.kind, "east_m_s": self.east_m_s, "north_m_s": self.north_m_s,
-                "jet_east_m_s": self.jet_east_m_s, "jet_north_m_s": self.jet_north_m_s,
-                "core_depth_m": self.core_depth_m, "width_m": self.width_m}
+        return _dataclass_spec(self)
 
     @classmethod
     def from_spec(cls, spec: dict[str, Any]) -> DepthJetCurrent:
-        names = {"east_m_s", "north_m_s", "jet_east_m_s", "jet_north_m_s", "core_depth_m", "width_m"}
-        _check_spec_keys(cls.kind, spec, names, set())
-        return cls(**{k: v for k, v in spec.items() if k != "kind"})
+        return _dataclass_from_spec(cls, spec, set())
 
 
 @register_field
