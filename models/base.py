@@ -82,6 +82,10 @@ class DynamicsModel:
     """Straight running is unstable without feedback (sway and yaw grow): any open-loop plan
     drifts off, so a plan's accuracy is judged by its per-interval defects, not by flying
     its controls open-loop from the start (optimizer/verification.py)."""
+    angle_controls: tuple[int, ...] = ()
+    """Indices of controls that are angles in rad entering the model only through cos and sin
+    (the point vehicle's heading): a solution is the same with any of their samples shifted by
+    2 pi, so the transcription unwraps them along time before their samples are interpolated."""
 
     def __post_init__(self) -> None:
         nx, nu = len(self.states), len(self.controls)

@@ -160,11 +160,31 @@ def route_guess(ocp: OCP, n_per_phase: int = 41, steady: tuple[np.ndarray, np.nd
                     xs[:, i] = np.interp(speed, grid, fx[:, i])
             for j in range(m.nu):
                 us[:, j] = np.interp(speed, grid, fu[:, j])
-    elif m.nu == 2 and m.options.get("control") == "velocity":
-        d = np.gradient(pos, t, axis=0)
-        us[:] = d
+    elif (ku := kinematic_controls(m, np.gradient(pos, t, axis=0))) is not None:
+        us[:] = ku
     x_lb, x_ub, u_lb, u_ub = ocp.bounds()
     return Guess(t, np.clip(xs, x_lb, x_ub), np.clip(us, u_lb, u_ub), T, tuple(float(v) for v in Tp))
+
+
+def kinematic_controls(m: DynamicsModel, vel_m_s: np.ndarray) -> np.ndarray | None:
+    """Controls of a point vehicle that realise the velocities through the water ``vel_m_s``
+    (N, 2; east, north): (v_e, v_n), or (speed, heading) with the heading unwrapped along time
+    and held from the nearest moving sample where the speed is zero (there it is free, and a
+    zero guess would leave IPOPT a degenerate heading). None for other models."""
+    control = m.options.get("control")
+    if m.surge_index is not None or m.nu != 2 or control not in ("velocity", "heading"):
+        return None
+    vel = np.asarray(vel_m_s, float)
+    if control == "velocity":
+        return vel.copy()
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    moving = speed > 1e-9 * max(float(speed.max(initial=0.0)), 1e-12)
+    if not moving.any():
+        return np.zeros((len(vel), 2))
+    idx = np.flatnonzero(moving)
+    psi = np.unwrap(np.arctan2(vel[idx, 1], vel[idx, 0]))
+    heading = np.interp(np.arange(len(vel)), idx, psi)  # held at the ends, blended in between
+    return np.column_stack([speed, heading])
 
 
 def straight_line(ocp: OCP, n: int = 201, duration_s: float | None = None, ramp: float = 0.05,
@@ -233,8 +253,8 @@ def straight_line(ocp: OCP, n: int = 201, duration_s: float | None = None, ramp:
                         xs[:, i] = np.interp(speed, grid, fx[:, i])
                 for j in range(m.nu):
                     us[:, j] = np.interp(speed, grid, fu[:, j])
-        elif m.nu == 2 and m.options.get("control") == "velocity" and L > 0:
-            us[:, 0], us[:, 1] = speed * d[0] / L, speed * d[1] / L
+        elif L > 0 and (ku := kinematic_controls(m, np.outer(speed, d / L))) is not None:
+            us[:] = ku
     x_lb, x_ub, u_lb, u_ub = ocp.bounds()
     return Guess(t, np.clip(xs, x_lb, x_ub), np.clip(us, u_lb, u_ub), T)
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimizer.guess import Guess, _smooth_trapezoid, straight_line
+from optimizer.guess import Guess, _smooth_trapezoid, kinematic_controls, straight_line
 from optimizer.problem import OCP
 
 GUESS_CLEARANCE_PIXELS = 1.0
@@ -115,10 +115,10 @@ def polyline_guess(ocp: OCP, path_m: np.ndarray, steady: tuple[np.ndarray, np.nd
     if m.surge_index is not None and straight > 0:
         x[:, m.surge_index] *= total / straight
     u = g.u.copy()
-    if m.surge_index is None and m.nu == 2 and m.options.get("control") == "velocity":
+    if kinematic_controls(m, np.zeros((1, 2))) is not None:
         # a point vehicle steered by its velocity through the water: along the path's tangent
         k = np.clip(np.searchsorted(cum, arc, side="right") - 1, 0, len(seg) - 1)
         speed = np.gradient(arc, g.t_s)
-        u[:, 0], u[:, 1] = speed * seg[k, 0] / seg_len[k], speed * seg[k, 1] / seg_len[k]
+        u[:] = kinematic_controls(m, np.column_stack([speed * seg[k, 0] / seg_len[k], speed * seg[k, 1] / seg_len[k]]))
     x_lb, x_ub, u_lb, u_ub = ocp.bounds()
     return Guess(g.t_s, np.clip(x, x_lb, x_ub), np.clip(u, u_lb, u_ub), g.duration_s)

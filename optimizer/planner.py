@@ -351,6 +351,16 @@ class Planner:
             res, raw = solve_collocation(ocp, built, g, reused=reused, warm=ws, progress=cs.iteration_callback)
             total_solve += res.stats.solve_time_s
             total_iter += res.stats.iterations
+            if res.status == "acceptable" and opts.ladder:
+                # IPOPT stopped at its looser tolerance: polish once from that point (its
+                # multipliers, a small barrier); keep the polished point only if it is optimal
+                pol, praw = solve_collocation(ocp, built, raw.as_guess(), reused=True, warm=raw,
+                                              progress=cs.iteration_callback)
+                total_solve += pol.stats.solve_time_s
+                total_iter += pol.stats.iterations
+                ledger.polished.append((name, pol.status, pol.stats.iterations))
+                if pol.status == "optimal":
+                    res, raw = pol, praw
             if not res.success:
                 break
             ocp_v = ocp if opts.verify_in is None else replace(ocp, current=opts.verify_in)
@@ -406,6 +416,9 @@ class Planner:
                             solve_time_s=ledger.solve_s)
         res.stats.extra["wall_time_s"] = time.perf_counter() - ledger.t0
         res.stats.extra["attempts"] = len(ledger.attempts)
+        if ledger.polished:
+            res.stats.extra["polish"] = [{"attempt": a, "status": st, "iterations": it}
+                                         for a, st, it in ledger.polished]
         if ledger.budget_hit:
             res.stats.extra["wall_time_budget_s"] = opts.wall_time_budget_s
         if res.success and res.verification is not None and not res.verification["passed"]:
@@ -448,6 +461,8 @@ class _Ledger:
     notes: list[str] = field(default_factory=list)
     too_slow_s: float | None = None
     """Set when the time-optimal plan is slower than the mission allows (the ladder stops)."""
+    polished: list[tuple[str, str, int]] = field(default_factory=list)
+    """(attempt, status, iterations) of every warm polish of an ``acceptable`` solve."""
 
     def budget_left_s(self) -> float | None:
         b = self.opts.wall_time_budget_s

@@ -102,6 +102,7 @@ def point_model(
         surge_index=None,
         params=p,
         options={"control": control, "speed_limit_m_s": vmax},
+        angle_controls=(1,) if control == "heading" else (),
     )
 
 

@@ -674,6 +674,8 @@ class BuiltCollocation:
         x, u, t, fp = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("t"), ca.SX.sym("fp", fs.stop - fs.start)
         v_c = fn(m.current_point(x, ocp.current), t, fp) if fn is not None else ca.DM.zeros(2, 1)
         self.vc_fn = ca.Function("vc", [x, t, fp], [v_c])
+        self._samples = ca.Function("samples", [x, u, t, fp], [v_c, m.power(x, u, v_c), m.outputs(x, u, v_c)])
+        self._sample_maps: dict[int, ca.Function] = {}
         lam = ca.SX.sym("lam", m.nx)
         we, wn, wt, t0 = ca.SX.sym("we"), ca.SX.sym("wn"), ca.SX.sym("wt"), ca.SX.sym("t0")
         f = m.dynamics(x, u, v_c)
@@ -685,6 +687,17 @@ class BuiltCollocation:
         self._H9 = ca.Function("H", [x, u, lam, t, fp, we, wn, wt, t0],
                                [H, ca.gradient(H, x), ca.gradient(H, u), ell, f])
         self._H_maps: dict[int, ca.Function] = {}
+
+    def samples(self, ocp: OCP, xs: np.ndarray, us: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(current (2, N) m/s, power terms (N, n_terms) W, outputs (N, n_out)) at N solution
+        points, in one mapped call (the mapped function is kept per N: re-plans reuse it)."""
+        n = len(t_s)
+        fn = self._sample_maps.get(n)
+        if fn is None:
+            fn = self._sample_maps[n] = self._samples.map(n)
+        fp = ocp.current.parameter_vector() if ocp.current is not None else np.zeros(0)
+        vc, pw, out = fn(xs.T, us.T, np.asarray(t_s, float).reshape(1, -1), np.tile(fp.reshape(-1, 1), (1, n)))
+        return np.asarray(vc), np.asarray(pw).T, np.asarray(out).T.reshape(n, -1)
 
     def hamiltonian_batch(self, ocp: OCP, X: np.ndarray, U: np.ndarray, LAM: np.ndarray,
                           T: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -1168,7 +1181,7 @@ def solve_collocation(
     solve_time = time.perf_counter() - t_solve
     built.solves += 1
     status = IPOPT_STATUS.get(st.get("return_status", ""), "error")
-    w = np.asarray(sol["x"]).ravel()
+    w = unwrap_angle_controls(m, built.layout, np.asarray(sol["x"]).ravel(), u_scale)
     xs, xc, uc, T = built.unpack(w, ocp, x_scale, u_scale)
     raw = CollocationSolution(
         mesh=built.mesh, xs=xs, xc=xc, uc=uc, T_phases=np.asarray(T, float),
@@ -1197,6 +1210,21 @@ def solve_collocation(
                 res.diagnosis.append(f"at the returned point the {group} constraints are violated by up to {v:.3g}"
                                      + (" (scaled state units)" if group == "dynamics" else ""))
     return res, raw
+
+
+def unwrap_angle_controls(model: Any, layout: Layout, w: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
+    """``w`` with the model's angle controls unwrapped along time (consecutive samples at most
+    pi apart). The NLP sees an angle control only through cos and sin, so IPOPT may return
+    samples that differ by whole turns (where the speed is near zero the heading is free and
+    drifts); the shifted point has the same objective, constraints and multipliers, but its
+    control polynomials no longer spin through those turns between the samples."""
+    if not model.angle_controls:
+        return w
+    w = w.copy()
+    for i in model.angle_controls:
+        idx = np.array([o + i for row in layout.uc for o in row])
+        w[idx] = np.unwrap(w[idx] * u_scale[i]) / u_scale[i]
+    return w
 
 
 def _controls_clear(ocp: OCP, raw: CollocationSolution, margin: float) -> bool:
@@ -1271,11 +1299,8 @@ def _trajectory(ocp: OCP, built: BuiltCollocation, raw: CollocationSolution) -> 
     m = ocp.model
     taus, xs, us, lam_rows, kj = _grid(built, raw)
     t = raw.time_of(taus)
-    fp = ocp.current.parameter_vector() if ocp.current is not None else np.zeros(0)
     n = len(t)
-    vc = np.column_stack([np.asarray(built.vc_fn(xs[i], t[i], fp)).ravel() for i in range(n)]) if n else None
-    pw = np.asarray(m.power.map(n)(xs.T, us.T, vc)).T
-    out = np.asarray(m.outputs.map(n)(xs.T, us.T, vc)).T.reshape(n, -1)
+    _, pw, out = built.samples(ocp, xs, us, t)
     # Cumulative energy by the collocation quadrature: exact at interval ends; inside an
     # interval, the integral of the power's interpolant through the collocation points.
     energy = np.zeros((n, len(POWER_TERMS)))

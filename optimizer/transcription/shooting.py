@@ -225,9 +225,7 @@ def solve_shooting(planner: Any, ocp: OCP, opts: Any, guess: Guess | None, warm:
                                ocp.objective.energy_weight)).ravel()
         energy[k + 1] = energy[k] + z[m.nx + 1:]
     n = len(t)
-    vc = np.column_stack([np.asarray(built.vc_fn(xs[i], t[i], fp)).ravel() for i in range(n)])
-    pw = np.asarray(m.power.map(n)(xs.T, us.T, vc)).T
-    out = np.asarray(m.outputs.map(n)(xs.T, us.T, vc)).T.reshape(n, -1)
+    _, pw, out = built.samples(ocp, xs, us, t)
     traj = Trajectory(model_id=m.id, t_s=t, x=xs, u=us, power_W=pw, energy_J=energy, outputs=out, states=m.states,
                       controls=m.controls, output_names=m.output_names,
                       meta={"method": "shooting", "current": ocp.current.spec() if ocp.current else None})
