@@ -7,8 +7,12 @@ kinematic baselines by :func:`optimizer.baselines.crabbed.resimulate_controls`):
 - ``crabbed_constant_speed`` (a): the waypoint behaviour at the best constant speed through the
   water, heading crabbed against the current (:mod:`optimizer.baselines.crabbed`);
 - ``ruckig_legs`` (b): a ruckig-shaped leg along the straight line (:mod:`optimizer.baselines.shaped`);
-- ``time_optimal`` (c): the planner's least-time plan (objective ``time``) within the mission's
-  longest duration; its energy is what it spends until it arrives;
+- ``time_optimal`` (c): the planner's least-time plan within the mission's longest duration,
+  with the small effort term :data:`TIME_OPTIMAL_EFFORT_WEIGHT` the planner's own ladder uses (a
+  pure minimum-time problem is bang-bang with singular arcs: ABE's ended at the iteration limit in
+  the jet and the eddy; regularised, the 50 % jet converges in 1,208 iterations to 396.0 s against
+  the unconverged 395.6 s); its energy is what it spends until it arrives, and the regularisation
+  can only lower it, so the saving against (c) is, if anything, understated;
 - ``optimum``: the planner's energy-optimal plan. A local optimiser can land in a worse local
   optimum than a baseline's path; so the energy plan is also solved from every baseline that
   spent less (its trajectory as the initial guess) and the best verified plan is the optimum
@@ -43,6 +47,8 @@ SMALL_SAVING = 0.05
 CANDIDATE_ITERATIONS = 1500
 """IPOPT iterations of one candidate of a baseline's 1-D search, over all its attempts."""
 BASELINES: tuple[str, ...] = ("crabbed_constant_speed", "ruckig_legs", "time_optimal")
+TIME_OPTIMAL_EFFORT_WEIGHT = 1e-3
+"""Effort weight beside the unit time weight of baseline (c) (as optimizer/planner.py's ladder)."""
 
 
 @dataclass
@@ -113,10 +119,11 @@ def _variation(ocp: OCP, duration_s: float) -> float:
 
 
 def time_optimal_ocp(ocp: OCP) -> OCP:
-    """The least-time version of ``ocp``: objective time, free duration up to the mission's longest."""
+    """The least-time version of ``ocp`` (with the small effort term of :data:`TIME_OPTIMAL_EFFORT_WEIGHT`),
+    free duration up to the mission's longest."""
     T_max, fixed = time_window(ocp)
     lo = ocp.timing.min_s if ocp.timing.free else max(1e-3 * T_max, 1.0)
-    return replace(ocp, objective=Objective.time(),
+    return replace(ocp, objective=Objective(time_weight=1.0, effort_weight=TIME_OPTIMAL_EFFORT_WEIGHT),
                    timing=Timing(duration_s=0.5 * T_max if fixed else ocp.timing.guess_s(), free=True,
                                  min_s=lo, max_s=T_max)).validate()
 
