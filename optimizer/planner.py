@@ -351,16 +351,6 @@ class Planner:
             res, raw = solve_collocation(ocp, built, g, reused=reused, warm=ws, progress=cs.iteration_callback)
             total_solve += res.stats.solve_time_s
             total_iter += res.stats.iterations
-            if res.status == "acceptable" and opts.ladder:
-                # IPOPT stopped at its looser tolerance: polish once from that point (its
-                # multipliers, a small barrier); keep the polished point only if it is optimal
-                pol, praw = solve_collocation(ocp, built, raw.as_guess(), reused=True, warm=raw,
-                                              progress=cs.iteration_callback)
-                total_solve += pol.stats.solve_time_s
-                total_iter += pol.stats.iterations
-                ledger.polished.append((name, pol.status, pol.stats.iterations))
-                if pol.status == "optimal":
-                    res, raw = pol, praw
             if not res.success:
                 break
             ocp_v = ocp if opts.verify_in is None else replace(ocp, current=opts.verify_in)
@@ -375,6 +365,23 @@ class Planner:
             # drift of the interval defects (open-loop unstable ones); the bounds on top
             local_ok = True
             done = rep.accurate and rep.bounds_hold
+            if done and res.status == "acceptable" and opts.ladder:
+                # IPOPT stopped at its looser tolerance: polish once from that point (its
+                # multipliers, a small barrier); the polished plan replaces it only if it is
+                # optimal and verified too (a sharper optimum can exploit the mesh more)
+                pol, praw = solve_collocation(ocp, built, raw.as_guess(), reused=True, warm=raw,
+                                              progress=cs.iteration_callback)
+                total_solve += pol.stats.solve_time_s
+                total_iter += pol.stats.iterations
+                kept = False
+                if pol.status == "optimal":
+                    prep = ver.check(ocp_v, praw, pol.trajectory.total_energy_J if pol.trajectory is not None
+                                     else float("nan"))
+                    if prep.accurate and prep.bounds_hold:
+                        pol.verification = prep.as_dict()
+                        pol.accuracy.update(_legacy_accuracy(prep))
+                        res, raw, rep, kept = pol, praw, prep, True
+                ledger.polished.append((name, pol.status, pol.stats.iterations, kept))
             res.accuracy["tolerance_met"] = bool(rep.accurate and local_ok)
             score = (rep.goal_position_error_m or 0.0) + (0.0 if rep.bounds_hold else 1e6)
             if best is None or score < best[0]:
@@ -417,8 +424,8 @@ class Planner:
         res.stats.extra["wall_time_s"] = time.perf_counter() - ledger.t0
         res.stats.extra["attempts"] = len(ledger.attempts)
         if ledger.polished:
-            res.stats.extra["polish"] = [{"attempt": a, "status": st, "iterations": it}
-                                         for a, st, it in ledger.polished]
+            res.stats.extra["polish"] = [{"attempt": a, "status": st, "iterations": it, "kept": k}
+                                         for a, st, it, k in ledger.polished]
         if ledger.budget_hit:
             res.stats.extra["wall_time_budget_s"] = opts.wall_time_budget_s
         if res.success and res.verification is not None and not res.verification["passed"]:
@@ -461,8 +468,8 @@ class _Ledger:
     notes: list[str] = field(default_factory=list)
     too_slow_s: float | None = None
     """Set when the time-optimal plan is slower than the mission allows (the ladder stops)."""
-    polished: list[tuple[str, str, int]] = field(default_factory=list)
-    """(attempt, status, iterations) of every warm polish of an ``acceptable`` solve."""
+    polished: list[tuple[str, str, int, bool]] = field(default_factory=list)
+    """(attempt, status, iterations, kept) of every warm polish of a verified ``acceptable`` solve."""
 
     def budget_left_s(self) -> float | None:
         b = self.opts.wall_time_budget_s

@@ -37,10 +37,11 @@ SLOW = frozenset({
     # point / abe_surge missions of generate_missions(400, 20261217) that took more than 4 s to
     # plan on the reference machine (2026-12-17, one core), left out to keep this test near a
     # minute; the full campaign (benchmarks/bench_campaign.py) plans them. Several are planner
-    # failures: c0072 and c0182 ran past 30 s, c0107 ended "inaccurate", c0140 "iteration_limit".
+    # failures: c0072 and c0182 ran past 30 s, c0140 "iteration_limit". (c0107, "inaccurate" then,
+    # is optimal in 0.1 s since the heading controls are unwrapped: it is in the subset again.)
     "c0031_abe_surge_velocity_track", "c0048_abe_surge_velocity_track", "c0059_abe_surge_route",
     "c0072_abe_surge_station_keeping", "c0088_abe_surge_station_keeping", "c0097_abe_surge_station_keeping",
-    "c0101_abe_surge_velocity_track", "c0107_point_transit", "c0140_abe_surge_velocity_track",
+    "c0101_abe_surge_velocity_track", "c0140_abe_surge_velocity_track",
     "c0182_point_transit", "c0190_abe_surge_velocity_track", "c0195_abe_surge_route",
     "c0267_abe_surge_velocity_track", "c0297_point_route",
     "c0212_abe_surge_velocity_track",  # 2.2 s at first, 15 s after the planner's convergence ladder
