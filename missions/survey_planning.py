@@ -128,8 +128,9 @@ class SurveySettings:
     workers: int | None = None
     """Worker processes for the transitions; None: one per core (at most 2) when there are
     more than ``parallel_from`` transitions, else in this process. Results do not depend on it."""
-    parallel_from: int = 24
-    """Fewest transitions worth starting worker processes for (each builds its own NLP)."""
+    parallel_from: int = 8
+    """Fewest transitions worth starting worker processes for (each imports tidepath and builds
+    its own NLPs, about 2 s; the library survey's 18 transitions cost about 30 s of CPU)."""
     local_current: bool = True
     """Plan each transition in a quadratic fit of the current over its neighbourhood and time
     window (about 40 % cheaper per IPOPT iteration than the gridded B-spline); it is verified in
@@ -297,7 +298,8 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
                         solve_time_s=sum(s.stats.solve_time_s for s in solved),
                         reused_problem=any(s.stats.reused_problem for s in solved),
                         extra={"legs": n, "transitions": len(segs), "wall_time_s": time.perf_counter() - t_wall,
-                               "transition_statuses": [s.status for s in segs], "workers": workers,
+                               "transition_statuses": [s.status for s in segs],
+                               "transition_iterations": [s.stats.iterations for s in segs], "workers": workers,
                                "chains": len(order)})
     if lines:
         stats.extra["line_statuses"] = [r.status for r in line_res]
@@ -609,6 +611,14 @@ def solve_chain(ctx: _Context, chain: list[Transition], planner: Planner) -> lis
 
 
 def _worker_count(ss: SurveySettings, n: int, n_chains: int) -> int:
+    """Worker processes for ``n`` transitions in ``n_chains`` chains: 1 (this process) where
+    none can be started - a program read from stdin (spawned workers re-import the main module)
+    or a daemonic process (the HTTP server's worker lanes, Dask's workers)."""
+    import multiprocessing as mp
+
+    main_file = getattr(sys.modules.get("__main__"), "__file__", None)
+    if not main_file or not os.path.exists(main_file) or mp.current_process().daemon:
+        return 1
     if ss.workers is not None:
         return max(1, min(int(ss.workers), n_chains))
     if n < ss.parallel_from:
@@ -631,9 +641,7 @@ def _solve_chains(ctx: _Context, chains: list[list[Transition]], planner: Planne
                   workers: int) -> list[list[PlanResult]]:
     """Solve the chains here, or in ``workers`` processes (spawned: safe beside threads); the
     results do not depend on which."""
-    main_file = getattr(sys.modules.get("__main__"), "__file__", None)
-    if workers <= 1 or len(chains) <= 1 or not main_file or not os.path.exists(main_file):
-        # (spawned workers re-import the main module; a program read from stdin has none)
+    if workers <= 1 or len(chains) <= 1:
         return [solve_chain(ctx, c, planner) for c in chains]
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
