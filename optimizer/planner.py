@@ -386,7 +386,11 @@ class Planner:
             score = (rep.goal_position_error_m or 0.0) + (0.0 if rep.bounds_hold else 1e6)
             if best is None or score < best[0]:
                 best = (score, res, raw, built, mesh)
-            if not opts.refinement.enabled or done or rounds >= opts.refinement.max_rounds:
+            over_budget = ledger.iterations + total_iter >= opts.iteration_budget
+            if over_budget and not done and opts.refinement.enabled and rounds < opts.refinement.max_rounds:
+                ledger.notes.append(f"{name}: mesh refinement stopped after round {rounds}: the plan's budget of "
+                                    f"{opts.iteration_budget} IPOPT iterations is spent")
+            if not opts.refinement.enabled or done or rounds >= opts.refinement.max_rounds or over_budget:
                 if not done and best[1] is not res:
                     # a refinement round can land on another switching structure and do worse:
                     # keep the most accurate round
@@ -433,6 +437,7 @@ class Planner:
             res.status = "bound_violated" if any(f.startswith("bounds") for f in fails) else "inaccurate"
             res.message = f"{STATUS_MESSAGES[res.status]}: " + "; ".join(f.split(": ", 1)[1] for f in fails)
             res.diagnosis.extend(fails)
+            res.diagnosis.extend(n for n in ledger.notes if "mesh refinement stopped" in n)
         if res.success and opts.certificate and res.trajectory is not None and res.costates is not None \
                 and built is not None and raw is not None:
             tr = res.trajectory
