@@ -299,6 +299,23 @@ def dubins_samples(start_m: Sequence[float], start_heading_rad: float, end_m: Se
     return s, pos, head
 
 
+def dubins_turn_rad(start_m: Sequence[float], start_heading_rad: float, end_m: Sequence[float],
+                    end_heading_rad: float, radius_m: float) -> float:
+    """Net heading change (rad, counter-clockwise positive) along the shortest Dubins path.
+
+    Headings are angles, but a collocation OCP's heading state is a number: a turn must end at
+    ``start + this`` to fly the Dubins path's way round, not at the end heading as written
+    (which may be a whole turn off). A radius <= 0 (no turn limit) is taken as a radius
+    1e-3 of the distance: turn toward the goal, go straight, turn onto the end heading.
+    """
+    dist = math.hypot(float(end_m[0]) - float(start_m[0]), float(end_m[1]) - float(start_m[1]))
+    r = float(radius_m) if radius_m > 0 else 1e-3 * max(dist, 1.0)
+    word, seg = dubins_path(start_m, start_heading_rad, end_m, end_heading_rad, r)
+    turn = sum((1.0 if k == "L" else -1.0) * length / r for k, length in zip(word, seg, strict=False) if k in "LR")
+    base = (end_heading_rad - start_heading_rad + math.pi) % _TWO_PI - math.pi
+    return float(base + _TWO_PI * round((turn - base) / _TWO_PI))
+
+
 def dubins_path_length_m(start_m: Sequence[float], start_heading_rad: float, end_m: Sequence[float],
                          end_heading_rad: float, radius_m: float) -> float:
     """Length (m) of the shortest bounded-curvature path between two poses (see ``dubins_path``)."""

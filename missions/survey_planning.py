@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from missions.patterns import dubins_samples
+from missions.patterns import dubins_samples, dubins_turn_rad
 from models.currents.affine import QuadraticCurrent
 from models.trajectory import Trajectory
 from optimizer.guess import Guess, straight_line
@@ -300,6 +300,8 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
                         extra={"legs": n, "transitions": len(segs), "wall_time_s": time.perf_counter() - t_wall,
                                "transition_statuses": [s.status for s in segs],
                                "transition_iterations": [s.stats.iterations for s in segs], "workers": workers,
+                               "transition_names": [tr.name for tr in transitions],
+                               "transition_turns_rad": [_net_turn(m, s) for s in segs],
                                "chains": len(order)})
     if lines:
         stats.extra["line_statuses"] = [r.status for r in line_res]
@@ -341,12 +343,18 @@ def _transition(m: Any, name: str, x_from: np.ndarray, final: dict[str, float], 
     h0 = float(x_from[ih]) if ih is not None else 0.0
     h1 = float(final.get(m.states[ih].name, h0)) if ih is not None else 0.0
     d = p1 - p0
+    # The heading state is a number, not an angle: the turn ends at h0 plus the Dubins path's
+    # net rotation (the leg's heading as written may be a whole turn off, which would force
+    # the turn the other way round, and make one turn's solution a poor seed for the next).
+    dh = dubins_turn_rad(p0, h0, p1, h1, radius) if ih is not None else 0.0
+    final = dict(final)
+    if ih is not None and m.states[ih].name in final:
+        final[m.states[ih].name] = h0 + dh
     # similar enough to seed one from the other: the same turn direction and heading change
     # (to 0.5 rad), length (to 10 %) and duration (to 10 %); the approach and recovery are their own
-    dh = _wrap(h1 - h0)
     side = float(np.sign(math.cos(h0) * d[1] - math.sin(h0) * d[0]))
     length = float(np.hypot(*d))
-    shape = (name if name.startswith(("approach", "recovery")) else "turn", side, round(abs(dh) / 0.5),
+    shape = (name if name.startswith(("approach", "recovery")) else "turn", side, round(dh / 0.5),
              round(math.log(max(length, 1.0)) / math.log(1.1)), round(math.log(max(dur, 1e-3)) / math.log(1.1)))
     reach = max(2.5 * radius, 0.25 * float(np.hypot(*d)), 20.0)
     lo, hi = np.minimum(p0, p1) - reach, np.maximum(p0, p1) + reach
@@ -457,6 +465,9 @@ def _seed_arrays(m: Any, rep: PlanResult, tr: Transition) -> tuple[np.ndarray, n
     ix, iy = m.position_index
     x[:, ix] += tr.x_from[ix] - x[0, ix]
     x[:, iy] += tr.x_from[iy] - x[0, iy]
+    ih = m.heading_index
+    if ih is not None:  # whole turns only: the heading is continuous but its number is not unique
+        x[:, ih] += 2 * np.pi * round(float(tr.x_from[ih] - x[0, ih]) / (2 * np.pi))
     return t_u - t_u[0], x, np.asarray(traj.u, float)[keep]
 
 
@@ -558,7 +569,11 @@ def _line_ocp(ctx: _Context, ln: Line) -> tuple[OCP, Any]:
         current = QuadraticCurrent.fit(ctx.current, (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1])),
                                        (ln.t0_s, ln.t0_s + ln.duration_s))
         verify_in = ctx.current
-    seg = OCP(model=m, initial=_as_boundary_of(m, ln.x_from), final=_as_boundary_of(m, ln.x_to),
+    x_to = np.array(ln.x_to, float)
+    ih = m.heading_index
+    if ih is not None:  # a line holds its heading: its end heading is its start's plus the crab change
+        x_to[ih] = ln.x_from[ih] + _wrap(float(ln.x_to[ih] - ln.x_from[ih]))
+    seg = OCP(model=m, initial=_as_boundary_of(m, ln.x_from), final=_as_boundary_of(m, x_to),
               objective=TRANSITION_OBJECTIVE, timing=Timing(ln.duration_s), current=current, constraints=cons,
               t0_s=ln.t0_s, name=ln.name)
     return seg.validate(), verify_in
@@ -647,8 +662,17 @@ def _solve_chains(ctx: _Context, chains: list[list[Transition]], planner: Planne
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
-                             initargs=(ctx,)) as pool:
+                             initargs=(for_workers(ctx),)) as pool:
         return list(pool.map(_work, chains))
+
+
+def for_workers(ctx: _Context) -> _Context:
+    """``ctx`` as it goes to worker processes: without the progress callback (a display of
+    this process, often a closure, which neither pickles nor could reach this display)."""
+    col = ctx.options.collocation
+    if col.iteration_callback is None:
+        return ctx
+    return replace(ctx, options=replace(ctx.options, collocation=replace(col, iteration_callback=None)))
 
 
 def _piece_checks(kind: str, pieces: list[Any], results: list[PlanResult]) -> tuple[list[dict], list[str]]:
@@ -672,6 +696,14 @@ def _survey_verification(transitions: list[Transition], segs: list[PlanResult]) 
     return {"passed": not failures, "failures": failures, "transitions": per,
             "goal_position_error_m": max(errs) if errs else None,
             "accuracy_measure": "every transition verified in the real current; the legs are steady states"}
+
+
+def _net_turn(m: Any, r: PlanResult) -> float | None:
+    """A transition's net heading change (rad, counter-clockwise positive), None without a heading."""
+    if m.heading_index is None or r.trajectory is None:
+        return None
+    psi = np.asarray(r.trajectory.x, float)[:, m.heading_index]
+    return float(psi[-1] - psi[0])
 
 
 def _wrap(angle_rad: float) -> float:
@@ -735,6 +767,14 @@ def _assemble(ocp: OCP, planner: Planner, pieces: list, ground: list[np.ndarray]
         count += len(T[-1])
         if spans is not None:
             spans.append((first, count - 1))
+    ih = m.heading_index
+    if ih is not None:
+        # a transition ends at its start heading plus its turn, a leg flies its heading as
+        # written: whole turns apart; shifted by whole turns so the heading is continuous
+        for k in range(1, len(X)):
+            if len(X[k]) and len(X[k - 1]):
+                X[k] = X[k].copy()
+                X[k][:, ih] -= 2 * np.pi * round(float(X[k][0, ih] - X[k - 1][-1, ih]) / (2 * np.pi))
     return Trajectory(model_id=m.id, t_s=np.concatenate(T), x=np.vstack(X), u=np.vstack(U),
                       power_W=np.vstack(P), energy_J=np.vstack(E), outputs=np.vstack(O), states=m.states,
                       controls=m.controls, output_names=m.output_names,

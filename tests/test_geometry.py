@@ -12,6 +12,7 @@ from missions.patterns import (
     choose_orientation,
     dubins_path,
     dubins_path_length_m,
+    dubins_turn_rad,
     interlaced_order,
     lawnmower,
 )
@@ -219,6 +220,27 @@ def test_dubins_paths_reach_the_goal_pose():
         assert math.remainder(h - h1, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
         assert sum(lengths) >= math.dist(p0, p1) - 1e-9
     assert words == {"LSL", "RSR", "LSR", "RSL", "RLR", "LRL"}
+
+
+def test_dubins_turn_is_the_paths_own_rotation():
+    # the net heading change along the path, exactly end - start modulo whole turns
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        p0, p1 = rng.uniform(-60, 60, 2), rng.uniform(-60, 60, 2)
+        h0, h1 = rng.uniform(-math.pi, math.pi, 2)
+        r = float(rng.uniform(2.0, 30.0))
+        word, lengths = dubins_path(p0, h0, p1, h1, r)
+        _, _, h_end = _follow(p0, h0, word, lengths, r)
+        turn = dubins_turn_rad(p0, h0, p1, h1, r)
+        assert turn == pytest.approx(h_end - h0, abs=1e-9)
+        assert math.remainder(turn - (h1 - h0), 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    # a U-turn onto the line to the left turns left, to the right turns right, whichever way
+    # the end heading is written (3.13 or -3.15 are the same heading)
+    for h1 in (3.13, 3.13 - 2 * math.pi):
+        assert dubins_turn_rad((0, 0), 0.0, (0, 80), h1, 30.0) == pytest.approx(3.13)
+        assert dubins_turn_rad((0, 0), 0.0, (0, -80), h1, 30.0) == pytest.approx(3.13 - 2 * math.pi)
+    # no turn limit: toward the goal, then onto the end heading
+    assert dubins_turn_rad((0, 0), 0.0, (0, 80), -3.0, 0.0) == pytest.approx(2 * math.pi - 3.0)
 
 
 def test_dubins_closed_forms():

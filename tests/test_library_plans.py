@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -34,6 +35,18 @@ def test_library_mission_plans_through_the_cli(name, tmp_path):
         # Independent check of the legs: the full planar model at steady state against the
         # convex leg timing's point-vehicle law k v^3 + P_hotel (fitted to the model): 4 % apart.
         assert terms["legs_energy_J"] == pytest.approx(doc["survey_legs"]["energy_J"], rel=0.06)
+        # The heading is continuous over the whole survey (no whole-turn jumps between a turn
+        # and its line), and every U-turn turns toward the next line: about half a turn,
+        # alternately left and right along the boustrophedon (a turn forced the other way
+        # round by a heading written a whole turn off broke the alternation).
+        psi = np.asarray(tr["states"][next(k for k in tr["states"] if k.startswith("psi"))])
+        assert np.max(np.abs(np.diff(psi))) < 0.5
+        extra = doc["stats"]["extra"]
+        turns = [a for n, a in zip(extra["transition_names"], extra["transition_turns_rad"], strict=True)
+                 if n.startswith("turn")]
+        assert len(turns) == 15
+        assert all(abs(abs(a) - np.pi) < 0.5 for a in turns), turns
+        assert all(a * b < 0 for a, b in zip(turns, turns[1:], strict=False)), turns
 
 
 def test_default_mission_is_the_source_transit():

@@ -1,0 +1,84 @@
+"""Survey transitions: which way round a turn goes, and what goes to the worker processes."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from missions.patterns import dubins_turn_rad
+from missions.survey_planning import _Context, _seed_arrays, _transition, for_workers
+from models.catalog import build_vehicle
+from optimizer.planner import PlanOptions
+from optimizer.transcription.collocation import CollocationSettings
+
+
+def _state(m, x: float, y: float, psi: float, speed: float = 1.0) -> np.ndarray:
+    v = np.zeros(m.nx)
+    v[m.position_index[0]], v[m.position_index[1]], v[m.heading_index] = x, y, psi
+    v[m.surge_index] = speed
+    return v
+
+
+@pytest.mark.parametrize("psi_written", [3.10, 3.10 - 2 * math.pi])
+def test_a_turn_ends_at_its_start_heading_plus_the_dubins_rotation(psi_written: float) -> None:
+    # A U-turn onto the next line 60 m to the left (north of an eastward line) at a 30 m
+    # radius: a left turn of about pi, however the next line's heading is written. Written as
+    # -3.18 rad, the end constraint psi(T) = -3.18 would force a right turn the long way round.
+    m = build_vehicle("abe")
+    names = [s.name for s in m.states]
+    x_from = _state(m, 0.0, 0.0, 0.02)
+    final = {"x": 0.0, "y": 60.0, "psi": psi_written, "u_r": 1.0}
+    tr = _transition(m, "turn0", x_from, final, 150.0, 0.0, 30.0)
+    turn = tr.final["psi"] - x_from[names.index("psi")]
+    assert turn == pytest.approx(3.08)
+    assert tr.shape[1] == 1.0 and tr.shape[2] == round(3.08 / 0.5)  # left, and binned signed
+    # the same turn to the right: the rotation's sign follows the side of the next line
+    right = _transition(m, "turn1", x_from, {**final, "y": -60.0}, 150.0, 0.0, 30.0)
+    assert right.final["psi"] - 0.02 == pytest.approx(3.08 - 2 * math.pi)
+    assert right.shape[:3] != tr.shape[:3]
+    assert final["psi"] == psi_written  # the caller's dict is not modified
+
+
+def test_a_seed_keeps_its_heading_within_a_half_turn_of_the_new_start() -> None:
+    # seeding turn k from turn k-2 moves the trajectory to the new start; a heading written a
+    # whole turn apart is moved by whole turns, never by a fraction (that would change the turn)
+    from types import SimpleNamespace
+
+    m = build_vehicle("abe")
+    ih = m.heading_index
+    t = np.linspace(0.0, 150.0, 31)
+    x = np.tile(_state(m, 5.0, 7.0, 0.0), (31, 1))
+    x[:, ih] = np.linspace(-3.1, -3.1 + 3.0, 31)
+    rep = SimpleNamespace(trajectory=SimpleNamespace(t_s=t, x=x, u=np.zeros((31, m.nu))))
+    tr = _transition(m, "turn2", _state(m, 100.0, 0.0, 3.15), {"x": 100.0, "y": 60.0, "psi": 0.0}, 150.0, 0.0, 30.0)
+    _, xs, _ = _seed_arrays(m, rep, tr)
+    assert xs[0, ih] == pytest.approx(-3.1 + 2 * math.pi)
+    assert xs[-1, ih] - xs[0, ih] == pytest.approx(3.0)  # the shape of the turn is kept
+    assert xs[0, m.position_index[0]] == pytest.approx(100.0)
+
+
+def test_the_worker_context_pickles_without_the_progress_display() -> None:
+    # The CLI's progress display is a closure; a survey solved in worker processes must not
+    # try to send it there (it failed: "Can't pickle local object '_progress.<locals>.show'").
+    seen: list[int] = []
+
+    def show(it: int, f: float) -> None:
+        seen.append(it)
+
+    opts = PlanOptions(collocation=CollocationSettings(intervals=40, iteration_callback=show))
+    ctx = _Context(model=build_vehicle("abe"), current=None, constraints=None, radius_m=30.0, options=opts,
+                   settings=None)
+    with pytest.raises((AttributeError, pickle.PicklingError)):
+        pickle.dumps(ctx)
+    sent = pickle.loads(pickle.dumps(for_workers(ctx)))
+    assert sent.options.collocation.iteration_callback is None
+    assert sent.options.collocation.intervals == 40 and sent.radius_m == 30.0
+    assert ctx.options.collocation.iteration_callback is show  # this process keeps its display
+
+
+def test_dubins_rotation_of_a_turn_without_a_radius_limit() -> None:
+    # no radius (0): toward the goal first, then onto the end heading (never a loop)
+    assert abs(dubins_turn_rad((0, 0), 0.0, (0, 10), 3.1, 0.0)) < math.pi
