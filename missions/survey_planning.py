@@ -104,7 +104,8 @@ class Transition:
     duration_s: float
     t0_s: float
     shape: tuple[Any, ...]
-    """Rounded relative geometry (displacement, start and end headings): equal shapes share a seed."""
+    """(kind, side of the goal, net turn rad, length m, duration s): similar shapes seed each other
+    (``similar_shapes``)."""
     box_m: tuple[tuple[float, float], tuple[float, float]]
     """x and y range of the transition's neighbourhood (for the local current fit)."""
     corridor: OperatingArea | None = None
@@ -266,10 +267,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     # -- solve: one chain per shape, each transition seeded from the previous one of its chain
     context = _Context(model=m, current=ocp.current, constraints=ocp.constraints, radius_m=radius,
                        options=opts, settings=ss)
-    chains: dict[tuple[Any, ...], list[int]] = {}
-    for k, tr in enumerate(transitions):
-        chains.setdefault(tr.shape, []).append(k)
-    order = sorted(chains.values(), key=len, reverse=True)
+    order = sorted(seed_chains([tr.shape for tr in transitions]), key=len, reverse=True)
     workers = _worker_count(ss, len(transitions), len(order))
     results: dict[int, PlanResult] = {}
     for ks, rs in zip(order, _solve_chains(context, [[transitions[k] for k in ks] for ks in order], planner, workers),
@@ -350,12 +348,9 @@ def _transition(m: Any, name: str, x_from: np.ndarray, final: dict[str, float], 
     final = dict(final)
     if ih is not None and m.states[ih].name in final:
         final[m.states[ih].name] = h0 + dh
-    # similar enough to seed one from the other: the same turn direction and heading change
-    # (to 0.5 rad), length (to 10 %) and duration (to 10 %); the approach and recovery are their own
     side = float(np.sign(math.cos(h0) * d[1] - math.sin(h0) * d[0]))
     length = float(np.hypot(*d))
-    shape = (name if name.startswith(("approach", "recovery")) else "turn", side, round(dh / 0.5),
-             round(math.log(max(length, 1.0)) / math.log(1.1)), round(math.log(max(dur, 1e-3)) / math.log(1.1)))
+    shape = (name if name.startswith(("approach", "recovery")) else "turn", side, float(dh), length, float(dur))
     reach = max(2.5 * radius, 0.25 * float(np.hypot(*d)), 20.0)
     lo, hi = np.minimum(p0, p1) - reach, np.maximum(p0, p1) + reach
     return Transition(name=name, x_from=np.asarray(x_from, float), final=dict(final), duration_s=float(dur),
@@ -704,6 +699,30 @@ def _net_turn(m: Any, r: PlanResult) -> float | None:
         return None
     psi = np.asarray(r.trajectory.x, float)[:, m.heading_index]
     return float(psi[-1] - psi[0])
+
+
+def similar_shapes(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
+    """Whether one transition's solution, translated, is a good seed for the other: the same
+    kind and side, the net turn within 0.5 rad, the length and the duration within 10 %."""
+    return (a[0] == b[0] and a[1] == b[1] and abs(a[2] - b[2]) <= 0.5
+            and abs(math.log(max(a[3], 1.0) / max(b[3], 1.0))) <= math.log(1.1)
+            and abs(math.log(max(a[4], 1e-3) / max(b[4], 1e-3))) <= math.log(1.1))
+
+
+def seed_chains(shapes: list[tuple[Any, ...]]) -> list[list[int]]:
+    """Transitions (by index, in time order) grouped into chains, each seeded from the one before:
+    a transition joins the first chain whose last member is similar to it, else starts one.
+    Similarity is to the neighbour, not to a bin, so turns that drift slowly along a survey
+    (crab angles change with the current) stay in one chain instead of splitting at a bin edge."""
+    chains: list[list[int]] = []
+    for k, sh in enumerate(shapes):
+        for ch in chains:
+            if similar_shapes(shapes[ch[-1]], sh):
+                ch.append(k)
+                break
+        else:
+            chains.append([k])
+    return chains
 
 
 def _wrap(angle_rad: float) -> float:

@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from missions.patterns import dubins_turn_rad
-from missions.survey_planning import _Context, _seed_arrays, _transition, for_workers
+from missions.survey_planning import (
+    _Context,
+    _seed_arrays,
+    _transition,
+    for_workers,
+    seed_chains,
+    similar_shapes,
+)
 from models.catalog import build_vehicle
 from optimizer.planner import PlanOptions
 from optimizer.transcription.collocation import CollocationSettings
@@ -34,11 +41,11 @@ def test_a_turn_ends_at_its_start_heading_plus_the_dubins_rotation(psi_written: 
     tr = _transition(m, "turn0", x_from, final, 150.0, 0.0, 30.0)
     turn = tr.final["psi"] - x_from[names.index("psi")]
     assert turn == pytest.approx(3.08)
-    assert tr.shape[1] == 1.0 and tr.shape[2] == round(3.08 / 0.5)  # left, and binned signed
+    assert tr.shape[1] == 1.0 and tr.shape[2] == pytest.approx(3.08)  # left, the signed turn
     # the same turn to the right: the rotation's sign follows the side of the next line
     right = _transition(m, "turn1", x_from, {**final, "y": -60.0}, 150.0, 0.0, 30.0)
     assert right.final["psi"] - 0.02 == pytest.approx(3.08 - 2 * math.pi)
-    assert right.shape[:3] != tr.shape[:3]
+    assert not similar_shapes(right.shape, tr.shape)
     assert final["psi"] == psi_written  # the caller's dict is not modified
 
 
@@ -82,3 +89,14 @@ def test_the_worker_context_pickles_without_the_progress_display() -> None:
 def test_dubins_rotation_of_a_turn_without_a_radius_limit() -> None:
     # no radius (0): toward the goal first, then onto the end heading (never a loop)
     assert abs(dubins_turn_rad((0, 0), 0.0, (0, 10), 3.1, 0.0)) < math.pi
+
+
+def test_turns_that_drift_slowly_stay_in_one_chain() -> None:
+    # the library survey's left U-turns drift from 3.36 to 2.94 rad and back (crab angles):
+    # neighbours are similar, so they form one chain; a bin edge at 3.25 split them before
+    turns = [3.36, 3.26, 3.12, 3.00, 2.94, 2.96, 3.05, 3.20]
+    shapes = [("turn", 1.0, a, 60.0, 157.1) for a in turns]
+    shapes.insert(3, ("turn", -1.0, -3.4, 60.0, 157.1))  # a right turn between them
+    shapes.append(("turn", 1.0, 3.2, 80.0, 157.1))  # longer by a third: its own
+    shapes.append(("recovery", 1.0, 3.2, 60.0, 157.1))  # another kind: its own
+    assert seed_chains(shapes) == [[0, 1, 2, 4, 5, 6, 7, 8], [3], [9], [10]]
