@@ -167,7 +167,9 @@ def explain_failure(ocp: OCP, x: np.ndarray, u: np.ndarray, t: np.ndarray, v_max
         pts = [p0] + [np.asarray(w.position_m, float) for w in ocp.waypoints]
         pts.append(np.asarray(m.position_of(goal)).ravel())
         dist = float(sum(np.hypot(*(b - a)) for a, b in zip(pts, pts[1:], strict=False)))
-        T = float(t[-1] - t[0])
+        # the time the mission allows, not the failed iterate's (a free duration can collapse there)
+        tm = ocp.timing
+        T = float(tm.max_s if tm.free else tm.duration_s) if (tm.max_s if tm.free else tm.duration_s) else 0.0
         need = dist / T if T > 0 else 0.0
         if need > 0.8 * v_max:
             out.append(f"the mission needs {need:.3g} m/s over ground on average ({dist:.1f} m in {T:g} s), "

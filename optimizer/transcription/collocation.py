@@ -68,6 +68,10 @@ class CollocationSettings:
     """Further IPOPT options as (name, value) pairs."""
     mu_strategy: str = "monotone"
     mu_init: float = 0.1
+    retry_adaptive: bool = True
+    """A cold solve that ends at ``max_iter`` under the monotone barrier update is solved once
+    more from the same start with IPOPT's adaptive update (docs/performance.md §9): where a
+    smoothed |.| term makes the monotone update cycle near the optimum it often converges."""
     warm_mu_init: float = 1e-6
     """Initial barrier parameter of a warm-started solve (a re-plan from a neighbouring optimum,
     with its multipliers): small, so IPOPT does not first move away from the optimum."""
@@ -590,10 +594,23 @@ class BuiltCollocation:
         self._nlp, self._opts = nlp, opts
         self.solver = ca.nlpsol("collocation", "ipopt", nlp, opts)
         self._warm_solver: Any = None
+        self._adaptive_solver: Any = None
         self.lbg, self.ubg = np.array(self._lbg), np.array(self._ubg)
         self._build_eval_functions(ocp, c["fn"], c["eff_mask"])
         self.build_time_s = time.perf_counter() - t_build
         self.solves = 0
+
+    @property
+    def adaptive_solver(self) -> Any:
+        """An IPOPT instance of the same NLP with the adaptive barrier update (the retry of a
+        cold solve that ran out of iterations); made on first use, its derivatives shared."""
+        if self._adaptive_solver is None:
+            o = dict(self._opts)
+            o["ipopt.mu_strategy"] = "adaptive"
+            t = time.perf_counter()
+            self._adaptive_solver = ca.nlpsol("collocation_adaptive", "ipopt", self._nlp, o)
+            self.build_time_s += time.perf_counter() - t
+        return self._adaptive_solver
 
     @property
     def warm_solver(self) -> Any:
@@ -1178,6 +1195,20 @@ def solve_collocation(
         st = dict(solver.stats())
         st["iter_count"] = first + int(st.get("iter_count", 0))
         released = False
+    warm_started = solver is not built.solver
+    retry: dict[str, Any] | None = None
+    if (not warm_started and st.get("return_status") == "Maximum_Iterations_Exceeded"
+            and built.settings.retry_adaptive and built.settings.mu_strategy == "monotone"):
+        first = int(st.get("iter_count", 0))
+        sol2 = built.adaptive_solver(**args)
+        st2 = dict(built.adaptive_solver.stats())
+        retry = {"monotone_iterations": first, "adaptive_iterations": int(st2.get("iter_count", 0)),
+                 "adaptive_status": str(st2.get("return_status", ""))}
+        if IPOPT_STATUS.get(retry["adaptive_status"]) in ("optimal", "acceptable"):
+            sol, st = sol2, st2
+        else:
+            st = dict(st)
+        st["iter_count"] = first + retry["adaptive_iterations"]
     solve_time = time.perf_counter() - t_solve
     built.solves += 1
     status = IPOPT_STATUS.get(st.get("return_status", ""), "error")
@@ -1196,8 +1227,10 @@ def solve_collocation(
         n_variables=built.layout.n_w, n_constraints=built.layout.n_g,
         solver_status=str(st.get("return_status", "")), reused_problem=reused,
         extra={"intervals": built.K, "degree": built.d, "t_wall_total_s": st.get("t_wall_total"),
-               "warm_start": solver is not built.solver, "control_bounds_released": released},
+               "warm_start": warm_started, "control_bounds_released": released},
     )
+    if retry is not None:
+        stats.extra["adaptive_retry"] = retry
     traj, costates = _trajectory(ocp, built, raw)
     violations = constraint_violations(built, np.asarray(sol["g"]).ravel(), lbg, ubg)
     terms = _objective_terms(ocp, built, raw, traj)
