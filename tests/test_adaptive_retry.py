@@ -1,5 +1,7 @@
-"""A cold solve that runs out of iterations under the monotone barrier update is retried once
-from the same start with the adaptive update; both runs count toward the iterations."""
+"""A cold solve that runs out of iterations cycling near an optimum under the monotone barrier
+update is retried once from the same start with the adaptive update; both runs count toward
+the iterations. The criterion (``stalled_near_optimum``) and the retry are tested apart: a
+stall near an optimum takes hundreds of iterations on a real problem (campaign c0085)."""
 
 from __future__ import annotations
 
@@ -13,7 +15,13 @@ from missions import LIBRARY_DIR
 from missions.build import build_ocp
 from optimizer.guess import straight_line
 from optimizer.planner import Planner, default_mesh
-from optimizer.transcription.collocation import BuiltCollocation, CollocationSettings, solve_collocation
+from optimizer.transcription import collocation
+from optimizer.transcription.collocation import (
+    BuiltCollocation,
+    CollocationSettings,
+    solve_collocation,
+    stalled_near_optimum,
+)
 from tests.test_angle_controls import MISSION
 
 
@@ -30,8 +38,36 @@ def test_a_converging_solve_is_not_retried():
     assert "adaptive_retry" not in res.stats.extra
 
 
+@pytest.fixture
+def stalled(monkeypatch):
+    """Every iteration-limit run counts as stalled near an optimum (the retry's wiring)."""
+    monkeypatch.setattr(collocation, "stalled_near_optimum", lambda stats: True)
+
+
+def _stats(mu, pr, du):
+    return {"iterations": {"mu": mu, "inf_pr": pr, "inf_du": du}}
+
+
+def test_the_stall_criterion():
+    n = 20
+    # c0085's refinement round: barrier 10^-8.6, primal 1e-11..5e-4, dual 1-2e-5, cycling
+    cyc = _stats([10**-8.6] * n, [2e-11, 5e-4] * (n // 2), [2e-5, 1.4e-5] * (n // 2))
+    assert stalled_near_optimum(cyc)
+    # still at a large barrier, or never near feasible and stationary: not a stall near an optimum
+    assert not stalled_near_optimum(_stats([1e-5] * n, [1e-9] * n, [1e-9] * n))
+    assert not stalled_near_optimum(_stats([1e-9] * n, [1e-2] * n, [1e-9] * n))
+    assert not stalled_near_optimum(_stats([1e-9] * 5, [1e-9] * 5, [1e-9] * 5))  # too short to tell
+    assert not stalled_near_optimum({})
+
+
+def test_a_run_far_from_converging_is_not_retried():
+    res = _solve(max_iter=4)
+    assert "adaptive_retry" not in res.stats.extra
+    assert res.stats.iterations == 4 and res.status == "iteration_limit"
+
+
 @pytest.mark.parametrize("max_iter", [2, 4])
-def test_an_iteration_limit_is_retried_with_the_adaptive_update_and_both_counted(max_iter):
+def test_an_iteration_limit_is_retried_with_the_adaptive_update_and_both_counted(max_iter, stalled):
     res = _solve(max_iter=max_iter)
     retry = res.stats.extra["adaptive_retry"]
     assert retry["monotone_iterations"] == max_iter
@@ -40,13 +76,13 @@ def test_an_iteration_limit_is_retried_with_the_adaptive_update_and_both_counted
     assert res.status == "iteration_limit"
 
 
-def test_the_retry_can_be_switched_off():
+def test_the_retry_can_be_switched_off(stalled):
     res = _solve(max_iter=3, retry_adaptive=False)
     assert "adaptive_retry" not in res.stats.extra
     assert res.stats.iterations == 3 and res.status == "iteration_limit"
 
 
-def test_the_retry_keeps_a_converged_adaptive_solve():
+def test_the_retry_keeps_a_converged_adaptive_solve(stalled):
     # the default mUV transit on 20 intervals: the monotone update needs 36 iterations, the
     # adaptive 31 (measured); stopped one short, the monotone solve is retried and converges
     src = yaml.safe_load((LIBRARY_DIR / "muv_source_transit.yaml").read_text())

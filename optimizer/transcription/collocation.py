@@ -69,9 +69,9 @@ class CollocationSettings:
     mu_strategy: str = "monotone"
     mu_init: float = 0.1
     retry_adaptive: bool = True
-    """A cold solve that ends at ``max_iter`` under the monotone barrier update is solved once
-    more from the same start with IPOPT's adaptive update (docs/performance.md §9): where a
-    smoothed |.| term makes the monotone update cycle near the optimum it often converges."""
+    """A cold solve that ends at ``max_iter`` cycling near an optimum under the monotone barrier
+    update (``stalled_near_optimum``) is solved once more from the same start with IPOPT's
+    adaptive update (docs/performance.md §9)."""
     warm_mu_init: float = 1e-6
     """Initial barrier parameter of a warm-started solve (a re-plan from a neighbouring optimum,
     with its multipliers): small, so IPOPT does not first move away from the optimum."""
@@ -1198,7 +1198,8 @@ def solve_collocation(
     warm_started = solver is not built.solver
     retry: dict[str, Any] | None = None
     if (not warm_started and st.get("return_status") == "Maximum_Iterations_Exceeded"
-            and built.settings.retry_adaptive and built.settings.mu_strategy == "monotone"):
+            and built.settings.retry_adaptive and built.settings.mu_strategy == "monotone"
+            and stalled_near_optimum(st)):
         first = int(st.get("iter_count", 0))
         sol2 = built.adaptive_solver(**args)
         st2 = dict(built.adaptive_solver.stats())
@@ -1243,6 +1244,18 @@ def solve_collocation(
                 res.diagnosis.append(f"at the returned point the {group} constraints are violated by up to {v:.3g}"
                                      + (" (scaled state units)" if group == "dynamics" else ""))
     return res, raw
+
+
+def stalled_near_optimum(stats: dict[str, Any], last: int = 20) -> bool:
+    """Whether an IPOPT run that hit its iteration limit was cycling close to an optimum: over
+    its last ``last`` iterations the barrier at most 1e-7 and, at some iteration, both the
+    scaled primal and dual infeasibility at most 1e-3. Only such runs are retried with the
+    adaptive update; a run still far from converging would only spend the plan's budget."""
+    it = stats.get("iterations") or {}
+    mu, pr, du = (list(it.get(k, []))[-last:] for k in ("mu", "inf_pr", "inf_du"))
+    if len(mu) < last or len(pr) < last or len(du) < last:
+        return False
+    return max(mu) <= 1e-7 and min(max(p, d) for p, d in zip(pr, du, strict=True)) <= 1e-3
 
 
 def unwrap_angle_controls(model: Any, layout: Layout, w: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
