@@ -18,7 +18,7 @@ Conventions (all SI):
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -82,6 +82,10 @@ class DynamicsModel:
     """Straight running is unstable without feedback (sway and yaw grow): any open-loop plan
     drifts off, so a plan's accuracy is judged by its per-interval defects, not by flying
     its controls open-loop from the start (optimizer/verification.py)."""
+    resmooth: Callable[[float], DynamicsModel] | None = field(default=None, repr=False)
+    """The same model at another smoothing width (``resmooth(eps)``; None when it has no
+    smoothing to widen): the planner's smoothing continuation solves a failed plan on a model
+    smoothed wider first and starts the plan's own model from that solution."""
     angle_controls: tuple[int, ...] = ()
     """Indices of controls that are angles in rad entering the model only through cos and sin
     (the point vehicle's heading): a solution is the same with any of their samples shifted by

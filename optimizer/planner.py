@@ -38,6 +38,12 @@ from optimizer.transcription.collocation import (
 )
 from optimizer.verification import VerificationReport, VerificationSettings, Verifier
 
+#: How much wider the smoothing continuation smooths the model's |x| and switches.
+SMOOTHING_WIDENING = 3.0
+
+#: Largest relative difference of a wider-smoothed plan's energy on the two models for it to be kept.
+SMOOTHING_ENERGY_TOLERANCE = 0.005
+
 Method = Literal["collocation", "shooting", "sweep", "bvp"]
 METHODS: tuple[str, ...] = ("collocation", "shooting", "sweep", "bvp")
 
@@ -193,7 +199,7 @@ class Planner:
     # -- collocation: the convergence ladder ------------------------------------------------
     def _collocation(self, ocp: OCP, opts: PlanOptions, guess: Guess | None, warm: PlanResult | None,
                      vmax: float | None, how: str | None = None) -> PlanResult:
-        """Solve by collocation; on a failed solve climb the convergence ladder (module docstring)."""
+        """Solve by collocation; on a failed solve climb the convergence ladder (README, "Convergence ladder")."""
         t_wall = time.perf_counter()
         cs = opts.collocation
         warm_raw = warm.warm if warm is not None and isinstance(warm.warm, CollocationSolution) else None
@@ -224,13 +230,16 @@ class Planner:
         return self._finish(ocp, opts, res, ledger, vmax)
 
     def _ladder(self, ocp: OCP, opts: PlanOptions, vmax: float | None) -> list[tuple[str, Any]]:
-        """The retry strategies, in order (documented in the module docstring)."""
+        """The retry strategies, in order (README, "Convergence ladder"; docs/performance.md §9, §11)."""
         if not opts.ladder:
             return []
         steps: list[tuple[str, Any]] = []
         if not ocp.timing.free and not ocp.waypoints and ocp.model.position_index is not None \
                 and ocp.final.mode == "hard":
             steps.append(("the time-optimal plan, stretched to the mission's duration", self._time_optimal_seed))
+        if ocp.model.resmooth is not None and _smoothing_eps(ocp.model) > 0:
+            steps.append(("smoothing continuation: the model smoothed wider first, then the plan's model",
+                          self._wider_smoothing_first))
         steps.append(("mesh sequencing: a coarse mesh first, then the plan's mesh", self._coarse_first))
         if ocp.current is not None:
             steps.append(("current continuation: still water first, then the real field", self._still_water_first))
@@ -256,6 +265,52 @@ class Planner:
         if pre.warm is None:
             return pre
         return self._refined(ocp, opts, pre.warm.as_guess(), None, mesh, ledger, f"{name} (the plan's mesh)")
+
+    def _wider_smoothing_first(self, ocp: OCP, opts: PlanOptions, mesh: tuple[float, ...], ledger: _Ledger,
+                               name: str) -> PlanResult | None:
+        """Solve on the model with its |x| and switches smoothed SMOOTHING_WIDENING times wider
+        (its kinks stall IPOPT less), then start the plan's own model from that solution. If the
+        plan's model still does not converge, the wider model's plan is kept when it passes
+        verification on the plan's own model (the controls re-simulated with it: accuracy and
+        every bound) and the two models' energies of it agree within SMOOTHING_ENERGY_TOLERANCE;
+        ``stats.extra.smoothing`` says so (docs/performance.md §11)."""
+        eps0 = _smoothing_eps(ocp.model)
+        eps = SMOOTHING_WIDENING * eps0
+        wide = replace(ocp, model=ocp.model.resmooth(eps))  # type: ignore[misc]
+        g = straight_line(wide, steady=self.steady_table(wide))
+        pre = self._refined(wide, replace(opts, refinement=replace(opts.refinement, enabled=False)), g, None, mesh,
+                            ledger, f"{name} (smoothing {eps:g})", final=False)
+        if pre.warm is None or not pre.success:
+            return None
+        res = self._refined(ocp, opts, pre.warm.as_guess(), pre.warm, mesh, ledger, f"{name} (the plan's model)")
+        if res.success or ledger.exhausted():
+            return res
+        kept = self._refined(wide, opts, pre.warm.as_guess(), pre.warm, mesh, ledger,
+                             f"{name} (smoothing {eps:g}, verified on the plan's model)", verify_model=ocp.model)
+        if kept.success and kept.verification is not None and not kept.verification["passed"] \
+                and not ledger.exhausted() and opts.collocation.mesh is None:
+            kept = self._refined(wide, opts, kept.warm.as_guess(), None, default_mesh(ocp, 2 * (len(mesh) - 1)),
+                                 ledger, f"{name} (smoothing {eps:g}, a mesh twice as fine, verified on the plan's "
+                                 "model)", verify_model=ocp.model)
+        ver = kept.verification or {}
+        e_wide, e_plan = ver.get("plan_energy_J"), ver.get("resim_energy_J")
+        agree = (e_wide is not None and e_plan is not None and np.isfinite(e_wide) and np.isfinite(e_plan)
+                 and abs(e_plan - e_wide) <= SMOOTHING_ENERGY_TOLERANCE * max(abs(e_plan), 1e-9))
+        if not (kept.success and ver.get("passed") and agree):
+            if kept.success and ver.get("passed"):
+                ledger.notes.append(f"{name}: the plan smoothed {eps:g} was not kept: its energy on the plan's model, "
+                                    f"{e_plan:.6g} J, differs from its own {e_wide:.6g} J by more than "
+                                    f"{100 * SMOOTHING_ENERGY_TOLERANCE:g} %")
+            return res
+        kept.stats.extra["smoothing"] = {
+            "planned_with_eps": eps, "model_eps": eps0, "energy_J_planned": float(e_wide),
+            "energy_J_on_model": float(e_plan),
+            "note": (f"the plan's model (smoothing {eps0:g}) did not converge; this plan was solved with the "
+                     f"model smoothed {eps:g} and verified on the plan's model"),
+        }
+        ledger.notes.append(kept.stats.extra["smoothing"]["note"] + f" (energy {e_wide:.6g} J; "
+                            f"{e_plan:.6g} J on the plan's model)")
+        return kept
 
     def _still_water_first(self, ocp: OCP, opts: PlanOptions, mesh: tuple[float, ...], ledger: _Ledger,
                            name: str) -> PlanResult | None:
@@ -332,7 +387,10 @@ class Planner:
 
     # -- one solve with mesh refinement and verification ---------------------------------
     def _refined(self, ocp: OCP, opts: PlanOptions, g: Guess, warm_raw: CollocationSolution | None,
-                 mesh: tuple[float, ...], ledger: _Ledger, name: str, final: bool = True) -> PlanResult:
+                 mesh: tuple[float, ...], ledger: _Ledger, name: str, final: bool = True,
+                 verify_model: Any = None) -> PlanResult:
+        """Solve on ``mesh``, verify, refine the mesh where the re-simulation says; the plan is
+        verified on ``verify_model`` when given (a plan solved on a model smoothed wider)."""
         cs = opts.collocation
         if ledger.budget_left_s() is not None:
             cs = replace(cs, max_wall_time_s=max(ledger.budget_left_s() or 0.0, 1e-3))
@@ -353,8 +411,9 @@ class Planner:
             total_iter += res.stats.iterations
             if not res.success:
                 break
-            ocp_v = ocp if opts.verify_in is None else replace(ocp, current=opts.verify_in)
-            vkey = (key, vs, field_key(ocp_v.current))
+            ocp_v = ocp if verify_model is None else replace(ocp, model=verify_model)
+            ocp_v = ocp_v if opts.verify_in is None else replace(ocp_v, current=opts.verify_in)
+            vkey = (key, vs, field_key(ocp_v.current), model_key(ocp_v.model))
             ver = self._verifiers.get(vkey)
             if ver is None:
                 ver = self._verifiers[vkey] = Verifier(ocp_v, built, vs)
@@ -415,11 +474,12 @@ class Planner:
         ledger.record(name, res, final)
         res._built = built  # type: ignore[attr-defined]  # for the certificate, dropped in _finish
         res._raw = raw  # type: ignore[attr-defined]
+        res._ocp = ocp  # type: ignore[attr-defined]  # the problem solved (its model may be smoothed wider)
         return res
 
     def _finish(self, ocp: OCP, opts: PlanOptions, res: PlanResult, ledger: _Ledger, vmax: float | None) -> PlanResult:
-        built, raw = getattr(res, "_built", None), getattr(res, "_raw", None)
-        for attr in ("_built", "_raw"):
+        built, raw, solved = getattr(res, "_built", None), getattr(res, "_raw", None), getattr(res, "_ocp", ocp)
+        for attr in ("_built", "_raw", "_ocp"):
             if hasattr(res, attr):
                 delattr(res, attr)
         res.attempts = ledger.attempts
@@ -441,7 +501,7 @@ class Planner:
         if res.success and opts.certificate and res.trajectory is not None and res.costates is not None \
                 and built is not None and raw is not None:
             tr = res.trajectory
-            res.certificate = certify(ocp, built, raw, tr.t_s, tr.x, tr.u, res.costates)
+            res.certificate = certify(solved, built, raw, tr.t_s, tr.x, tr.u, res.costates)
         if not res.success and ledger.too_slow_s is not None:
             res.status = "infeasible"
             res.message = (f"no feasible plan found: the fastest plan takes {ledger.too_slow_s:.1f} s, longer than the "
@@ -500,6 +560,12 @@ class _Ledger:
         if not final:
             entry["stage"] = "continuation"
         self.attempts.append(entry)
+
+
+def _smoothing_eps(model: Any) -> float:
+    """The smoothing width a model was built with (0 when it does not say)."""
+    eps = model.options.get("smoothing_eps", 0.0)
+    return float(eps) if isinstance(eps, int | float) else 0.0
 
 
 def _legacy_accuracy(rep: VerificationReport) -> dict[str, Any]:

@@ -61,7 +61,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import ClassVar
 
 import casadi as ca
@@ -351,6 +351,7 @@ def explorer100_model(
         heading_index=3,
         surge_index=0,
         params=p,
+        resmooth=partial(_resmoothed, p, propeller) if eps > 0 else None,
         options={
             "smoothing_eps": eps,
             "propeller_option": option,
@@ -359,6 +360,12 @@ def explorer100_model(
             "resistance_calibration": "towed, 11.88 N at 3 knots (docs/models.md §4)",
         },
     )
+
+
+def _resmoothed(params: Explorer100Params, propeller: str | OpenWaterCurves | None,
+                smoothing_eps: float) -> DynamicsModel:
+    """The model again at another smoothing width (``DynamicsModel.resmooth``)."""
+    return explorer100_model(params, smoothing_eps=smoothing_eps, propeller=propeller)
 
 
 # -- steady operating points -----------------------------------------------------------
