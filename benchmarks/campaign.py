@@ -1492,6 +1492,8 @@ def witness_problems(ctx: _Context, out: Any, *, check_duration: bool = True) ->
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
         return ["non-finite states or controls"]
     dur = float(t[-1] - t[0])
+    if np.any(np.diff(t) < -1e-9):  # a phase of negative duration: the path is flown backwards in time
+        probs.append(f"time runs backwards (a step of {float(np.min(np.diff(t))):.3g} s)")
     if check_duration and (dur > ctx.t_hi * (1 + 1e-6) + 1e-6 or dur < ctx.t_lo * (1 - 1e-6) - 1e-6):
         probs.append(f"duration {dur:.2f} s outside [{ctx.t_lo:g}, {ctx.t_hi:g}] s")
     names = [s.name for s in model.states]

@@ -294,8 +294,16 @@ def phase_duration_guesses(ocp: OCP) -> np.ndarray:
         rest_old, rest_new = end - cum[q], end - c
         if rest_old > 0 and rest_new > 0:
             cum[q + 1:] = c + (cum[q + 1:] - cum[q]) * rest_new / rest_old
+        else:
+            # the window pushes this passage past the guessed end: the later phases keep their
+            # durations after it (scaling them by rest_new <= 0 would make them negative)
+            cum[q + 1:] += c - cum[q]
+            end = cum[-1]
         cum[q] = c
-    return np.diff(np.concatenate([[0.0], cum]))
+    durations = np.diff(np.concatenate([[0.0], cum]))
+    # every phase's guess is its duration variable's scale: T_p = w_p * guess_p with w_p >= 0.01,
+    # so a guess <= 0 would force the phase to run backwards in time
+    return np.maximum(durations, 0.25 * out)
 
 
 def guess_phase_durations(ocp: OCP, guess: Guess) -> np.ndarray:

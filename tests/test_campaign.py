@@ -154,6 +154,29 @@ def test_oracle_necessary_and_structural_checks() -> None:
     assert feasibility(CampaignCase("bad", {"name": "x"}, "invalid", "schema_version")) == "unknown"
 
 
+def test_a_witness_runs_forward_in_time(tmp_path) -> None:
+    """A trajectory whose time runs backwards is no witness (campaign c0039's failed iterate,
+    with a last phase of -98 s, reached every point consistently and was taken for one)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from benchmarks.campaign import _Context, plan_case, prepare_data_dir, witness_problems
+    from optimizer.planner import Planner
+
+    case = _point_transit(14.0, 100.0, -0.2)
+    prepare_data_dir(tmp_path)
+    _, out = plan_case(case, data_dir=tmp_path, planner=Planner())
+    ctx = _Context.make(case, tmp_path)
+    assert witness_problems(ctx, out) == []
+    tr = out.result.trajectory
+    t = np.asarray(tr.t_s, float).copy()
+    n = len(t) // 2
+    t[n:] = t[n] - 0.01 * (t[n:] - t[n])  # the second half runs (slowly) backwards
+    out.result.trajectory = replace(tr, t_s=t)
+    assert any(p.startswith("time runs backwards") for p in witness_problems(ctx, out))
+
+
 # -- the campaign on the subset -----------------------------------------------------------------
 
 

@@ -74,3 +74,30 @@ def test_many_legs_without_windows_keep_positive_phase_guesses(planner):
     r = Planner().plan(ocp, PlanOptions(collocation=CollocationSettings(intervals=4 * 64),
                                         refinement=RefinementSettings(enabled=False)))
     assert r.status == "optimal"
+
+
+def test_a_window_past_the_guessed_end_keeps_every_phase_positive(planner):
+    """A free-time route whose last window opens after the guessed end. The window logic once
+    moved that passage past the end and left the last phase a guess of -129.5 s; a phase's guess
+    scales its duration variable (T_p = w_p guess_p, w_p >= 0.01), so the NLP could only fly
+    it backwards in time and ended at the iteration limit with phases of +-156,000 s (campaign
+    c0039, an Explorer100 route, failed so at every rung). Measured after the fix: optimal in
+    157 iterations."""
+    from optimizer.guess import phase_duration_guesses
+    from optimizer.problem import Timing
+
+    ocp = replace(_route(Waypoint((20.0, 20.0)), Waypoint((45.0, 10.0), window_s=(None, 200.0)),
+                         Waypoint((48.0, 12.0), window_s=(330.0, None))),
+                  timing=Timing(free=True, min_s=1.0, max_s=400.0)).validate()
+    assert ocp.timing.guess_s() < 330.0  # the last window opens after the guessed end
+    guesses = phase_duration_guesses(ocp)
+    assert guesses.min() > 0
+    passage = np.cumsum(guesses)
+    assert passage[1] <= 200.0 and passage[2] >= 330.0  # the guess respects both windows
+    r = planner.plan(ocp)
+    assert r.status == "optimal"
+    phases = np.asarray(r.objective_terms["phase_durations_s"])
+    assert phases.min() > 0
+    done = np.cumsum(phases)
+    assert done[1] <= 200.0 + 1e-5 and done[2] >= 330.0 - 1e-5 and done[-1] <= 400.0 + 1e-5
+    assert np.all(np.diff(r.trajectory.t_s) >= 0)
