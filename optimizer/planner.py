@@ -218,6 +218,8 @@ class Planner:
             if res.success or ledger.exhausted():
                 break
             res = strategy(ocp, opts, mesh, ledger, name) or res
+        if not res.success and ledger.fallback is not None:
+            res = self._coarse_fallback(ledger)
         if opts.ladder and res.success and res.verification is not None and not res.verification["passed"] \
                 and not ledger.exhausted() and cs.mesh is None:
             # converged but not verified: once more on a mesh twice as fine
@@ -262,6 +264,10 @@ class Planner:
         g = straight_line(ocp, steady=self.steady_table(ocp))
         pre = self._refined(ocp, replace(opts, refinement=replace(opts.refinement, enabled=False)), g, None, coarse,
                             ledger, f"{name} (coarse, {len(coarse) - 1} intervals)", final=False)
+        if pre.status == "optimal" and pre.verification is not None and pre.verification["passed"] \
+                and ledger.fallback is None:
+            # a verified plan of the mission itself, on a coarser mesh: kept in case no rung converges
+            ledger.fallback = (pre, len(ledger.attempts) - 1, len(mesh) - 1)
         if pre.warm is None:
             return pre
         return self._refined(ocp, opts, pre.warm.as_guess(), None, mesh, ledger, f"{name} (the plan's mesh)")
@@ -311,6 +317,22 @@ class Planner:
         ledger.notes.append(kept.stats.extra["smoothing"]["note"] + f" (energy {e_wide:.6g} J; "
                             f"{e_plan:.6g} J on the plan's model)")
         return kept
+
+    @staticmethod
+    def _coarse_fallback(ledger: _Ledger) -> PlanResult:
+        """The mesh-sequencing rung's coarse plan, when no rung converged on the plan's mesh: it
+        solves the mission itself and passed the whole verification (re-simulated within the
+        tolerance, every bound held), so it is a plan of the mission on fewer intervals."""
+        pre, index, k_plan = ledger.fallback  # type: ignore[misc]
+        entry = ledger.attempts[index]
+        entry.pop("stage", None)
+        entry["kept"] = True
+        k = pre.stats.extra.get("intervals")
+        note = (f"no rung converged on the plan's mesh of {k_plan} intervals; this plan is the mesh-sequencing "
+                f"rung's verified solve on {k} intervals")
+        pre.stats.extra["coarse_fallback"] = {"intervals": k, "plan_mesh_intervals": k_plan, "note": note}
+        ledger.notes.append(note)
+        return pre
 
     def _still_water_first(self, ocp: OCP, opts: PlanOptions, mesh: tuple[float, ...], ledger: _Ledger,
                            name: str) -> PlanResult | None:
@@ -534,6 +556,9 @@ class _Ledger:
     too_slow_s: float | None = None
     """Set when the time-optimal plan is slower than the mission allows (the ladder stops)."""
     polished: list[tuple[str, str, int, bool]] = field(default_factory=list)
+    fallback: tuple[PlanResult, int, int] | None = None
+    """A verified coarse-mesh plan of the mission (result, its attempt's index, the plan's mesh
+    intervals), returned only if no rung converges on the plan's mesh."""
     """(attempt, status, iterations, kept) of every warm polish of a verified ``acceptable`` solve."""
 
     def budget_left_s(self) -> float | None:
