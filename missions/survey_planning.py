@@ -329,7 +329,32 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         per_leg, totals = leg_energy_report(ocp, traj, pieces, spans, ends, lines, line_res)
         res.stats.extra["survey_leg_energy"] = per_leg
         res.objective_terms.update(totals)
+    flown = sum(float(s.trajectory.t_s[-1] - s.trajectory.t_s[0]) for s in segs if s.trajectory is not None)
+    _check_duration(ocp, res, sum(tr.duration_s for tr in transitions), flown)
     return res
+
+
+def _check_duration(ocp: OCP, res: PlanResult, planned_turns_s: float, flown_turns_s: float) -> None:
+    """A survey whose turns (free in time to keep the turn radius) added up past the mission's
+    time limit is not a plan of the mission: its status says so, with the numbers (campaign
+    c0231: an ABE survey of 3,117.5 s under a 3,035 s deadline had been reported optimal)."""
+    traj = res.trajectory
+    limit = ocp.timing.max_s if ocp.timing.free else ocp.timing.duration_s
+    if traj is None or limit is None or not res.success:
+        return
+    dur = float(traj.t_s[-1] - traj.t_s[0])
+    if dur <= float(limit) * (1 + 1e-6) + 1e-6:
+        return
+    over = dur - float(limit)
+    why = (f"the survey takes {dur:.1f} s, over the mission's limit of {float(limit):g} s by {over:.1f} s: its "
+           f"transitions, free in time to keep the turn radius, took {flown_turns_s:.1f} s against "
+           f"{planned_turns_s:.1f} s planned")
+    res.status = "bound_violated"
+    res.message = f"survey exceeds its time limit: {why}"
+    res.diagnosis.append(why)
+    if res.verification is not None:
+        res.verification["passed"] = False
+        res.verification.setdefault("failures", []).append(f"bounds: {why}")
 
 
 def _transition(m: Any, name: str, x_from: np.ndarray, final: dict[str, float], dur: float, t0: float,

@@ -100,3 +100,34 @@ def test_turns_that_drift_slowly_stay_in_one_chain() -> None:
     shapes.append(("turn", 1.0, 3.2, 80.0, 157.1))  # longer by a third: its own
     shapes.append(("recovery", 1.0, 3.2, 60.0, 157.1))  # another kind: its own
     assert seed_chains(shapes) == [[0, 1, 2, 4, 5, 6, 7, 8], [3], [9], [10]]
+
+
+def test_a_survey_over_its_time_limit_is_not_optimal():
+    """Transitions free in time to keep the turn radius can add up past the mission's limit
+    (campaign c0231: an ABE survey of 3,117.5 s under a 3,035 s deadline was reported optimal)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from missions.survey_planning import _check_duration
+    from optimizer.problem import Timing
+    from optimizer.result import PlanResult, SolverStats
+
+    def result(duration_s: float) -> PlanResult:
+        return PlanResult(status="optimal", message="survey", objective=1.0,
+                          trajectory=SimpleNamespace(t_s=np.array([10.0, 10.0 + duration_s])),
+                          stats=SolverStats(method="survey"), verification={"passed": True, "failures": []})
+
+    ocp = SimpleNamespace(timing=Timing(duration_s=2962.26, free=True, min_s=1.0, max_s=3035.0))
+    late = result(3117.48)
+    _check_duration(ocp, late, 600.0, 682.48)
+    assert late.status == "bound_violated" and not late.verification["passed"]
+    for text in ("3117.5 s", "3035 s by 82.5 s", "682.5 s against 600.0 s"):
+        assert text in late.message
+    assert late.diagnosis and late.verification["failures"][0].startswith("bounds: ")
+    on_time = result(3035.0)
+    _check_duration(ocp, on_time, 600.0, 600.0)
+    assert on_time.status == "optimal" and on_time.verification["passed"] and not on_time.diagnosis
+    fixed = result(3000.5)
+    _check_duration(SimpleNamespace(timing=Timing(duration_s=3000.0)), fixed, 600.0, 600.5)
+    assert fixed.status == "bound_violated"
