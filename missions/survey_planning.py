@@ -335,9 +335,10 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
 
 
 def _check_duration(ocp: OCP, res: PlanResult, planned_turns_s: float, flown_turns_s: float) -> None:
-    """A survey whose turns (free in time to keep the turn radius) added up past the mission's
-    time limit is not a plan of the mission: its status says so, with the numbers (campaign
-    c0231: an ABE survey of 3,117.5 s under a 3,035 s deadline had been reported optimal)."""
+    """A survey that ends after the mission's time limit is not a plan of the mission: its status
+    says so, with the numbers (campaign c0231: an ABE survey of 3,117.5 s under a 3,035 s
+    deadline had been reported optimal; its transitions took the 866.8 s planned, so the
+    overrun is in the approach and legs' timing, not yet found)."""
     traj = res.trajectory
     limit = ocp.timing.max_s if ocp.timing.free else ocp.timing.duration_s
     if traj is None or limit is None or not res.success:
@@ -346,9 +347,8 @@ def _check_duration(ocp: OCP, res: PlanResult, planned_turns_s: float, flown_tur
     if dur <= float(limit) * (1 + 1e-6) + 1e-6:
         return
     over = dur - float(limit)
-    why = (f"the survey takes {dur:.1f} s, over the mission's limit of {float(limit):g} s by {over:.1f} s: its "
-           f"transitions, free in time to keep the turn radius, took {flown_turns_s:.1f} s against "
-           f"{planned_turns_s:.1f} s planned")
+    why = (f"the survey takes {dur:.1f} s, over the mission's limit of {float(limit):g} s by {over:.1f} s (its "
+           f"transitions took {flown_turns_s:.1f} s of it, {planned_turns_s:.1f} s planned)")
     res.status = "bound_violated"
     res.message = f"survey exceeds its time limit: {why}"
     res.diagnosis.append(why)

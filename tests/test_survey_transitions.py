@@ -103,8 +103,8 @@ def test_turns_that_drift_slowly_stay_in_one_chain() -> None:
 
 
 def test_a_survey_over_its_time_limit_is_not_optimal():
-    """Transitions free in time to keep the turn radius can add up past the mission's limit
-    (campaign c0231: an ABE survey of 3,117.5 s under a 3,035 s deadline was reported optimal)."""
+    """A survey that ends after the mission's time limit (campaign c0231: an ABE survey of
+    3,117.5 s under a 3,035 s deadline was reported optimal) is bound_violated, with the numbers."""
     from types import SimpleNamespace
 
     import numpy as np
@@ -122,7 +122,7 @@ def test_a_survey_over_its_time_limit_is_not_optimal():
     late = result(3117.48)
     _check_duration(ocp, late, 600.0, 682.48)
     assert late.status == "bound_violated" and not late.verification["passed"]
-    for text in ("3117.5 s", "3035 s by 82.5 s", "682.5 s against 600.0 s"):
+    for text in ("3117.5 s", "3035 s by 82.5 s", "682.5 s of it, 600.0 s planned"):
         assert text in late.message
     assert late.diagnosis and late.verification["failures"][0].startswith("bounds: ")
     on_time = result(3035.0)
