@@ -44,6 +44,12 @@ SMOOTHING_WIDENING = 3.0
 #: Largest relative difference of a wider-smoothed plan's energy on the two models for it to be kept.
 SMOOTHING_ENERGY_TOLERANCE = 0.005
 
+#: Bound back-off: rounds, the factor on the re-simulated excess, and the largest back-off
+#: as a fraction of the state's range (beyond it the plan is reported bound_violated).
+BACKOFF_ROUNDS = 3
+BACKOFF_FACTOR = 1.5
+BACKOFF_MAX_FRACTION = 0.1
+
 Method = Literal["collocation", "shooting", "sweep", "bvp"]
 METHODS: tuple[str, ...] = ("collocation", "shooting", "sweep", "bvp")
 
@@ -229,7 +235,74 @@ class Planner:
                     finer.verification["passed"] or (finer.verification["goal_position_error_m"] or 0.0)
                     < (res.verification["goal_position_error_m"] or 0.0)):
                 res = finer
+        if opts.ladder and res.success and res.verification is not None and res.verification.get("state_excess") \
+                and not ledger.exhausted():
+            res = self._backed_off(ocp, opts, res, ledger)
         return self._finish(ocp, opts, res, ledger, vmax)
+
+    def _backed_off(self, ocp: OCP, opts: PlanOptions, res: PlanResult, ledger: _Ledger) -> PlanResult:
+        """A converged plan whose re-simulated state crosses a bound between collocation points
+        (a state polynomial overshoots where the collocation points sit on the bound, e.g.
+        Explorer100's rudder angle): solve again, warm, with that bound pulled in by 1.5 times
+        the excess, and verify against the mission's own bounds. The plan kept is optimal for
+        the tightened bound and holds the mission's; the back-off is reported
+        (``stats.extra.bound_backoff``). Without success the unverified plan stands."""
+        solved = getattr(res, "_ocp", ocp)
+        if solved.model is not ocp.model:  # a plan of the wider-smoothed model: verified its own way
+            return res
+        m = ocp.model
+        x_lb, x_ub, _, _ = ocp.bounds()
+        fixed: dict[str, list[float]] = {}
+        for name, v in list(ocp.initial.values.items()) + (list(ocp.final.values.items())
+                                                            if ocp.final.mode == "hard" else []):
+            fixed.setdefault(name, []).append(float(v))
+        margin = {}  # name -> [below, above] in the state's unit
+        current = res
+        for k in range(BACKOFF_ROUNDS):
+            excess = current.verification["state_excess"]  # type: ignore[index]
+            bounds: dict[str, tuple[float, float]] = dict(ocp.constraints.state_bounds)
+            too_far = None
+            for name, (below, above) in excess.items():
+                i = m.state_index(name)
+                mg = margin.setdefault(name, [0.0, 0.0])
+                mg[0] += BACKOFF_FACTOR * below
+                mg[1] += BACKOFF_FACTOR * above
+                span = x_ub[i] - x_lb[i] if np.isfinite(x_ub[i] - x_lb[i]) else None
+                if span is not None and max(mg) > BACKOFF_MAX_FRACTION * span:
+                    too_far = name
+            if too_far is not None:
+                ledger.notes.append(f"bound back-off stopped: {too_far} would be pulled in by more than "
+                                    f"{BACKOFF_MAX_FRACTION:.0%} of its range")
+                break
+            for name, (mlo, mhi) in margin.items():
+                i = m.state_index(name)
+                lo, hi = x_lb[i] + mlo, x_ub[i] - mhi
+                for v in fixed.get(name, []):  # the start and goal values stay inside
+                    lo, hi = min(lo, v), max(hi, v)
+                bounds[name] = (float(lo), float(hi))
+            tight = replace(ocp, constraints=replace(ocp.constraints, state_bounds=bounds))
+            raw = current._raw  # type: ignore[attr-defined]
+            what = ", ".join(f"{n} to [{lo:.4g}, {hi:.4g}]" for n, (lo, hi) in bounds.items() if n in margin)
+            trial = self._refined(tight, opts, raw.as_guess(), raw, raw.mesh, ledger,
+                                  f"bound back-off {k + 1}: {what}, verified against the mission's bounds",
+                                  verify_ocp=ocp)
+            if not trial.success or trial.verification is None:
+                break
+            if trial.verification["passed"]:
+                e0 = res.trajectory.total_energy_J if res.trajectory is not None else float("nan")
+                e1 = trial.trajectory.total_energy_J if trial.trajectory is not None else float("nan")
+                trial.stats.extra["bound_backoff"] = {
+                    "states": {n: {"bounds": list(bounds[n]), "mission_bounds": [float(x_lb[m.state_index(n)]),
+                                                                               float(x_ub[m.state_index(n)])]}
+                               for n in margin},
+                    "rounds": k + 1, "energy_J": e1, "unverified_energy_J": e0,
+                    "note": f"the collocated plan crossed a state bound between collocation points; optimal with "
+                            f"{what} (energy {e1:.6g} J against {e0:.6g} J for the unverified plan)"}
+                return trial
+            if not trial.verification.get("state_excess"):
+                break
+            current = trial
+        return res
 
     def _ladder(self, ocp: OCP, opts: PlanOptions, vmax: float | None) -> list[tuple[str, Any]]:
         """The retry strategies, in order (README, "Convergence ladder"; docs/performance.md §9, §11)."""
@@ -410,9 +483,10 @@ class Planner:
     # -- one solve with mesh refinement and verification ---------------------------------
     def _refined(self, ocp: OCP, opts: PlanOptions, g: Guess, warm_raw: CollocationSolution | None,
                  mesh: tuple[float, ...], ledger: _Ledger, name: str, final: bool = True,
-                 verify_model: Any = None) -> PlanResult:
+                 verify_model: Any = None, verify_ocp: OCP | None = None) -> PlanResult:
         """Solve on ``mesh``, verify, refine the mesh where the re-simulation says; the plan is
-        verified on ``verify_model`` when given (a plan solved on a model smoothed wider)."""
+        verified on ``verify_model`` when given (a plan solved on a model smoothed wider), or
+        against ``verify_ocp`` (the mission, for a plan solved with a bound backed off)."""
         cs = opts.collocation
         if ledger.budget_left_s() is not None:
             cs = replace(cs, max_wall_time_s=max(ledger.budget_left_s() or 0.0, 1e-3))
@@ -434,6 +508,7 @@ class Planner:
             if not res.success:
                 break
             ocp_v = ocp if verify_model is None else replace(ocp, model=verify_model)
+            ocp_v = ocp_v if verify_ocp is None else verify_ocp
             ocp_v = ocp_v if opts.verify_in is None else replace(ocp_v, current=opts.verify_in)
             vkey = (key, vs, field_key(ocp_v.current), model_key(ocp_v.model))
             ver = self._verifiers.get(vkey)

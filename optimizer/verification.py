@@ -101,6 +101,9 @@ class VerificationReport:
     failures: list[str] = field(default_factory=list)
     violating_intervals: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     """Intervals with a sample beyond a bound's tolerance (mesh refinement splits them)."""
+    state_excess: dict[str, tuple[float, float]] = field(default_factory=dict)
+    """States whose re-simulation crosses a bound beyond the tolerance: name -> (how far below
+    the lower bound, how far above the upper bound), in the state's own unit (0 where it holds)."""
 
     @property
     def accurate(self) -> bool:
@@ -130,6 +133,7 @@ class VerificationReport:
             "resim_energy_J": self.resim_energy_J,
             "plan_energy_J": self.plan_energy_J,
             "max_bound_violation": {k: float(v) for k, v in self.violations.items()},
+            "state_excess": {k: list(v) for k, v in self.state_excess.items()},
             "control_overshoot_fraction": float(self.control_overshoot),
             "tolerances": {"goal_position_m": s.goal_tolerance_m, "state_fraction_of_scale": s.state_tolerance,
                            "power_fraction": s.power_tolerance, "speed_fraction": s.speed_tolerance,
@@ -271,6 +275,9 @@ class Verifier:
         worst_state = np.max(np.maximum(below, above), axis=0)
         bad |= np.max(np.maximum(below, above), axis=1) > s.state_tolerance
         viol["states_scaled"] = float(max(np.max(worst_state), 0.0))
+        excess = {m.states[i].name: (float(max(np.max(below[:, i]), 0.0) * sc[i]),
+                                     float(max(np.max(above[:, i]), 0.0) * sc[i]))
+                  for i in np.flatnonzero(worst_state > s.state_tolerance)}
         if viol["states_scaled"] > s.state_tolerance:
             i = int(np.argmax(worst_state))
             failures.append(f"bounds: the re-simulated {m.states[i].name} leaves its bounds [{x_lb[i]:g}, "
@@ -382,7 +389,7 @@ class Verifier:
             open_loop_goal_error_m=ol_err, summed_local_position_defect_m=summed, final_state_error=fse,
             resim_energy_J=resim_E, plan_energy_J=float(plan_energy_J), violations=viol, control_overshoot=overshoot,
             open_loop_unstable=self.unstable, settings=s, failures=failures,
-            violating_intervals=np.unique(np.flatnonzero(bad) // n_s))
+            violating_intervals=np.unique(np.flatnonzero(bad) // n_s), state_excess=excess)
 
 
 def _windowed_sum(t_end_s: np.ndarray, values: np.ndarray, window_s: float) -> float:

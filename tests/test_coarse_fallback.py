@@ -22,8 +22,8 @@ def plan_mesh_fails(monkeypatch):
     """Every solve on more intervals than the coarse mesh reports iteration_limit (a stall on the plan's mesh)."""
     real = Planner._refined
 
-    def refined(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=True, verify_model=None):
-        res = real(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=final, verify_model=verify_model)
+    def refined(self, ocp, opts, g, warm_raw, mesh, ledger, name, **kwargs):
+        res = real(self, ocp, opts, g, warm_raw, mesh, ledger, name, **kwargs)
         if len(mesh) - 1 > K_PLAN // 3:
             res.status = "iteration_limit"
             ledger.attempts[-1]["status"] = "iteration_limit"

@@ -69,8 +69,8 @@ def plan_model_fails(monkeypatch):
     real = Planner._refined
     eps0 = catalog_entry("explorer100").smoothing_eps
 
-    def refined(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=True, verify_model=None):
-        res = real(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=False, verify_model=verify_model)
+    def refined(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=True, **kwargs):
+        res = real(self, ocp, opts, g, warm_raw, mesh, ledger, name, final=False, **kwargs)
         if ocp.model.options.get("smoothing_eps") == eps0:
             res.status = "iteration_limit"
             ledger.attempts[-1]["status"] = "iteration_limit"
