@@ -218,7 +218,7 @@ class Planner:
             g0, how = warm_raw.as_guess(), "a warm start from the previous plan"
         else:
             g0, how = straight_line(ocp, steady=self.steady_table(ocp)), "a straight-line guess with steady states"
-        ledger = _Ledger(t_wall, opts)
+        ledger = _Ledger(t_wall, opts, g0=g0)
         res = self._refined(ocp, opts, g0, warm_raw, mesh, ledger, f"direct solve from {how}")
         for name, strategy in self._ladder(ocp, opts, vmax):
             if res.success or ledger.exhausted():
@@ -227,7 +227,7 @@ class Planner:
         if not res.success and ledger.fallback is not None:
             res = self._coarse_fallback(ledger)
         if opts.ladder and res.success and res.verification is not None and not res.verification["passed"] \
-                and not ledger.exhausted() and cs.mesh is None:
+                and not ledger.exhausted() and cs.mesh is None and not ledger.finer_tried:
             # converged but not verified: once more on a mesh twice as fine
             finer = self._refined(ocp, opts, g0, None, default_mesh(ocp, 2 * (len(mesh) - 1)), ledger,
                                   "a mesh twice as fine (the plan converged but failed its verification)")
@@ -309,6 +309,9 @@ class Planner:
         if not opts.ladder:
             return []
         steps: list[tuple[str, Any]] = []
+        if opts.collocation.mesh is None:
+            steps.append(("a mesh twice as fine (the plan's mesh converged to a plan that failed its accuracy check, "
+                          "and its refined mesh did not converge)", self._finer_mesh))
         if not ocp.timing.free and not ocp.waypoints and ocp.model.position_index is not None \
                 and ocp.final.mode == "hard":
             steps.append(("the time-optimal plan, stretched to the mission's duration", self._time_optimal_seed))
@@ -390,6 +393,18 @@ class Planner:
         ledger.notes.append(kept.stats.extra["smoothing"]["note"] + f" (energy {e_wide:.6g} J; "
                             f"{e_plan:.6g} J on the plan's model)")
         return kept
+
+    def _finer_mesh(self, ocp: OCP, opts: PlanOptions, mesh: tuple[float, ...], ledger: _Ledger,
+                    name: str) -> PlanResult | None:
+        """Dynamics faster than the mesh resolves (the mUV with its slipstream yaw drive spins at
+        30 rad/s on 6 s intervals; campaign c0154): the plan's mesh converges to a plan the
+        re-simulation does not follow, and splitting its worst intervals gives an NLP that does not
+        converge. Solve the mission afresh on twice as many intervals. Applies only after that
+        happened, so it changes no mission whose direct solve converges or verifies."""
+        if not ledger.refinement_failed or ledger.finer_tried:
+            return None
+        ledger.finer_tried = True
+        return self._refined(ocp, opts, ledger.g0, None, default_mesh(ocp, 2 * (len(mesh) - 1)), ledger, name)
 
     @staticmethod
     def _coarse_fallback(ledger: _Ledger) -> PlanResult:
@@ -506,6 +521,8 @@ class Planner:
             total_solve += res.stats.solve_time_s
             total_iter += res.stats.iterations
             if not res.success:
+                if rounds > 0 and best is not None and not best[1].accuracy.get("tolerance_met", True):
+                    ledger.refinement_failed = True  # converged, inaccurate, and the refined mesh did not converge
                 break
             ocp_v = ocp if verify_model is None else replace(ocp, model=verify_model)
             ocp_v = ocp_v if verify_ocp is None else verify_ocp
@@ -631,6 +648,11 @@ class _Ledger:
     too_slow_s: float | None = None
     """Set when the time-optimal plan is slower than the mission allows (the ladder stops)."""
     polished: list[tuple[str, str, int, bool]] = field(default_factory=list)
+    g0: Any = None
+    """The direct solve's guess (the finer-mesh rung starts from it too)."""
+    refinement_failed: bool = False
+    """A solve converged to a plan failing its accuracy check and the refined mesh's solve did not converge."""
+    finer_tried: bool = False
     fallback: tuple[PlanResult, int, int] | None = None
     """A verified coarse-mesh plan of the mission (result, its attempt's index, the plan's mesh
     intervals), returned only if no rung converges on the plan's mesh."""

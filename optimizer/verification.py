@@ -275,7 +275,7 @@ class Verifier:
         worst_state = np.max(np.maximum(below, above), axis=0)
         bad |= np.max(np.maximum(below, above), axis=1) > s.state_tolerance
         viol["states_scaled"] = float(max(np.max(worst_state), 0.0))
-        excess = {m.states[i].name: (float(max(np.max(below[:, i]), 0.0) * sc[i]),
+        state_excess = {m.states[i].name: (float(max(np.max(below[:, i]), 0.0) * sc[i]),
                                      float(max(np.max(above[:, i]), 0.0) * sc[i]))
                   for i in np.flatnonzero(worst_state > s.state_tolerance)}
         if viol["states_scaled"] > s.state_tolerance:
@@ -389,7 +389,7 @@ class Verifier:
             open_loop_goal_error_m=ol_err, summed_local_position_defect_m=summed, final_state_error=fse,
             resim_energy_J=resim_E, plan_energy_J=float(plan_energy_J), violations=viol, control_overshoot=overshoot,
             open_loop_unstable=self.unstable, settings=s, failures=failures,
-            violating_intervals=np.unique(np.flatnonzero(bad) // n_s), state_excess=excess)
+            violating_intervals=np.unique(np.flatnonzero(bad) // n_s), state_excess=state_excess)
 
 
 def _windowed_sum(t_end_s: np.ndarray, values: np.ndarray, window_s: float) -> float:

@@ -53,8 +53,13 @@ def test_the_stall_criterion():
     # c0085's refinement round: barrier 10^-8.6, primal 1e-11..5e-4, dual 1-2e-5, cycling
     cyc = _stats([10**-8.6] * n, [2e-11, 5e-4] * (n // 2), [2e-5, 1.4e-5] * (n // 2))
     assert stalled_near_optimum(cyc)
+    # c0230's direct solve: barrier 10^-5.7, primal 4e-6..0.14, dual 3e-4..3e-3, cycling
+    cyc230 = _stats([10**-5.7] * n, [4e-4, 1.5e-2, 3.8e-6, 0.14] * (n // 4),
+                    [3.4e-4, 9.9e-4, 1.2e-3, 2.7e-3] * (n // 4))
+    assert stalled_near_optimum(cyc230)
     # still at a large barrier, or never near feasible and stationary: not a stall near an optimum
-    assert not stalled_near_optimum(_stats([1e-5] * n, [1e-9] * n, [1e-9] * n))
+    assert not stalled_near_optimum(_stats([1e-4] * n, [1e-9] * n, [1e-9] * n))
+    assert not stalled_near_optimum(_stats([10**-5.7] * n, [1e-2] * n, [1e-3] * n))
     assert not stalled_near_optimum(_stats([1e-9] * n, [1e-2] * n, [1e-9] * n))
     assert not stalled_near_optimum(_stats([1e-9] * 5, [1e-9] * 5, [1e-9] * 5))  # too short to tell
     assert not stalled_near_optimum({})

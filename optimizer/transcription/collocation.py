@@ -1248,14 +1248,14 @@ def solve_collocation(
 
 def stalled_near_optimum(stats: dict[str, Any], last: int = 20) -> bool:
     """Whether an IPOPT run that hit its iteration limit was cycling close to an optimum: over
-    its last ``last`` iterations the barrier at most 1e-7 and, at some iteration, both the
+    its last ``last`` iterations the barrier at most 1e-5 and, at some iteration, both the
     scaled primal and dual infeasibility at most 1e-3. Only such runs are retried with the
     adaptive update; a run still far from converging would only spend the plan's budget."""
     it = stats.get("iterations") or {}
     mu, pr, du = (list(it.get(k, []))[-last:] for k in ("mu", "inf_pr", "inf_du"))
     if len(mu) < last or len(pr) < last or len(du) < last:
         return False
-    return max(mu) <= 1e-7 and min(max(p, d) for p, d in zip(pr, du, strict=True)) <= 1e-3
+    return max(mu) <= 1e-5 and min(max(p, d) for p, d in zip(pr, du, strict=True)) <= 1e-3
 
 
 def unwrap_angle_controls(model: Any, layout: Layout, w: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
