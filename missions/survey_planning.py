@@ -236,7 +236,7 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
         kind, (i, t0_leg, d_leg, x0_leg, u0_leg) = pieces[-1]
         v_leg = ground[i]
         speed_leg = float(np.hypot(*v_leg))
-        stop_m = min(ss.end_length_m, 0.5 * speed_leg * d_leg)
+        stop_m = end_stop_m(ss, speed_leg * d_leg)
         stop_s = 2.0 * stop_m / speed_leg  # a gentle, linear slow-down takes twice the cruise time
         short = d_leg - stop_m / speed_leg
         pieces[-1] = (kind, (i, t0_leg, short, x0_leg, u0_leg))
@@ -334,11 +334,18 @@ def plan_survey(built: Any, planner: Planner, options: PlanOptions | None = None
     return res
 
 
+def end_stop_m(ss: SurveySettings, leg_length_m: float) -> float:
+    """Length (m) of the stop that ends a survey at rest on its last line's end. The stop flies
+    it as a linear slow-down, in twice the time cruising it would take, so a survey ending there
+    is ``end_stop_m / ground speed`` seconds longer than its leg timing (the timing reserves it)."""
+    return min(ss.end_length_m, 0.5 * leg_length_m)
+
+
 def _check_duration(ocp: OCP, res: PlanResult, planned_turns_s: float, flown_turns_s: float) -> None:
     """A survey that ends after the mission's time limit is not a plan of the mission: its status
     says so, with the numbers (campaign c0231: an ABE survey of 3,117.5 s under a 3,035 s
-    deadline had been reported optimal; its transitions took the 866.8 s planned, so the
-    overrun is in the approach and legs' timing, not yet found)."""
+    deadline had been reported optimal; the leg timing had not reserved the final stop's
+    slow-down, 155.2 s, and now does: docs/performance.md §17)."""
     traj = res.trajectory
     limit = ocp.timing.max_s if ocp.timing.free else ocp.timing.duration_s
     if traj is None or limit is None or not res.success:

@@ -33,7 +33,7 @@ from missions.parts import (
 )
 from missions.schema.base import MAX_TRACK_SPEED_M_S, Polygon, bound_text, raise_problems
 from missions.schema.polygons import polygon_problems
-from missions.survey_planning import plan_survey
+from missions.survey_planning import SurveySettings, end_stop_m, plan_survey
 from models.errors import ModelInputError
 from optimizer.problem import Boundary, Timing, Waypoint
 
@@ -268,13 +268,13 @@ class _SurveyTimer:
         slack = TURN_TIME_SLACK if self.m.limits.min_turn_radius_m is not None else 1.0
         turns = slack * np.asarray(pattern.turn_lengths_m(), dtype=float).reshape(-1) / g.survey_speed_m_s
         t_in = float(np.hypot(*(legs[0, 0] - np.asarray(self.start)))) / g.survey_speed_m_s
-        budget = None if max_total_s is None else max_total_s - float(turns.sum()) - 2.0 * t_in
-        if budget is not None and budget <= 0:
-            budget = None
         durations = lengths / g.survey_speed_m_s
         result = None
         currents = np.zeros((n, 2))
-        for _ in range(2):  # sample at nominal passage times, then at the timed ones
+        for k in range(3):
+            # sample at nominal passage times, then at the timed ones; the budget keeps the
+            # approach and the end inside the limit (a third pass if the end's share grew)
+            budget = self._leg_budget(max_total_s, turns, t_in, lengths, durations, legs)
             t_start = t_in + np.concatenate([[0.0], np.cumsum(durations[:-1] + turns)]) if n > 1 \
                 else np.array([t_in])
             currents = self._currents(legs, t_start, durations)
@@ -283,12 +283,32 @@ class _SurveyTimer:
             if not str(result.status).startswith("optimal"):
                 break
             durations = np.asarray(result.durations_s, dtype=float)
+            if k >= 1 and (budget is None or (self._leg_budget(max_total_s, turns, t_in, lengths, durations, legs)
+                                              or 0.0) >= budget - 1e-9):
+                break
         if result is None or not str(result.status).startswith("optimal"):
             durations = lengths / g.survey_speed_m_s
         return SurveyLegs(pattern=pattern, orientation_rad=float("nan"), lengths_m=lengths, directions=dirs,
                           currents_m_s=currents, timing=result, durations_s=durations, turn_durations_s=turns,
                           drag_coefficient_W_s3_m3=self.k, hotel_power_W=self.hotel,
                           min_speed_m_s=self.v_lo, max_speed_m_s=self.v_hi)
+
+    def _leg_budget(self, max_total_s: float | None, turns: np.ndarray, t_in: float, lengths: np.ndarray,
+                    durations: np.ndarray, legs: np.ndarray) -> float | None:
+        """Time left for the legs (s) under ``max_total_s``: minus the turns, the approach and the
+        end: the return to the start at the survey speed, or the final stop's extra time on the
+        last line at its timed ground speed (missions/survey_planning.end_stop_m). At least twice
+        the approach is reserved, as before campaign c0231. None: no limit, or none left."""
+        if max_total_s is None:
+            return None
+        v = self.g.survey_speed_m_s
+        if self.g.return_to_start:
+            end_s = float(np.hypot(*(legs[-1, 1] - np.asarray(self.start)))) / v
+        else:
+            end_s = end_stop_m(SurveySettings(), float(lengths[-1])) * float(durations[-1]) / max(float(lengths[-1]),
+                                                                                                 1e-12)
+        budget = max_total_s - float(turns.sum()) - max(2.0 * t_in, t_in + end_s)
+        return budget if budget > 0 else None
 
     def energy_J(self, legs: SurveyLegs) -> float:
         """Leg energy of the convex program plus turns at the survey speed (k v^3 + P_hotel)."""
