@@ -124,6 +124,14 @@ class Planner:
         self.cache_size = cache_size
 
     # -- caches ----------------------------------------------------------------------
+    def _verifier(self, ocp: OCP, built: Any, key: tuple, vs: VerificationSettings) -> Verifier:
+        """The batched re-simulation of ``built``'s plans in ``ocp``'s model and current (cached)."""
+        vkey = (key, vs, field_key(ocp.current), model_key(ocp.model))
+        ver = self._verifiers.get(vkey)
+        if ver is None:
+            ver = self._verifiers[vkey] = Verifier(ocp, built, vs)
+        return ver
+
     def _get_built(self, key: tuple, make: Any) -> tuple[Any, bool]:
         if key in self._built:
             self._built.move_to_end(key)
@@ -227,7 +235,8 @@ class Planner:
         if not res.success and ledger.fallback is not None:
             res = self._coarse_fallback(ledger)
         if opts.ladder and res.success and res.verification is not None and not res.verification["passed"] \
-                and not ledger.exhausted() and cs.mesh is None and not ledger.finer_tried:
+                and not ledger.exhausted() and cs.mesh is None and not ledger.finer_tried \
+                and not ledger.fit_limited:
             # converged but not verified: once more on a mesh twice as fine
             finer = self._refined(ocp, opts, g0, None, default_mesh(ocp, 2 * (len(mesh) - 1)), ledger,
                                   "a mesh twice as fine (the plan converged but failed its verification)")
@@ -527,17 +536,30 @@ class Planner:
             ocp_v = ocp if verify_model is None else replace(ocp, model=verify_model)
             ocp_v = ocp_v if verify_ocp is None else verify_ocp
             ocp_v = ocp_v if opts.verify_in is None else replace(ocp_v, current=opts.verify_in)
-            vkey = (key, vs, field_key(ocp_v.current), model_key(ocp_v.model))
-            ver = self._verifiers.get(vkey)
-            if ver is None:
-                ver = self._verifiers[vkey] = Verifier(ocp_v, built, vs)
-            rep = ver.check(ocp_v, raw, res.trajectory.total_energy_J if res.trajectory is not None else float("nan"))
+            ver = self._verifier(ocp_v, built, key, vs)
+            energy = res.trajectory.total_energy_J if res.trajectory is not None else float("nan")
+            rep = ver.check(ocp_v, raw, energy)
             res.verification = rep.as_dict()
             res.accuracy.update(_legacy_accuracy(rep))
             # the judged accuracy: the open-loop path deviation (stable vehicles) or the windowed
             # drift of the interval defects (open-loop unstable ones); the bounds on top
             local_ok = True
             done = rep.accurate and rep.bounds_hold
+            # A plan solved in a local fit of the current and verified in the real field: the
+            # mesh is judged in the fit (the model it solved). Accurate there, its miss in the
+            # real field is the fit's residual, which no finer mesh removes (docs/performance.md §18).
+            fit_ver, fit_stop = None, False
+            if opts.verify_in is not None and ocp_v is not ocp and not rep.accurate and verify_model is None \
+                    and verify_ocp is None:
+                fit_ver = self._verifier(ocp, built, key, vs)
+                fit_rep = fit_ver.check(ocp, raw, energy)
+                if fit_rep.accurate:
+                    ledger.fit_limited = True
+                    e_fit, e_real = fit_rep.goal_position_error_m or 0.0, rep.goal_position_error_m or 0.0
+                    ledger.notes.append(
+                        f"{name}: accurate in the local current fit (path error {e_fit:.3g} m) but {e_real:.3g} m "
+                        f"off in the real field: the fit's residual, so the mesh is not refined for it")
+                    fit_ver, fit_stop = None, rep.bounds_hold
             if done and res.status == "acceptable" and opts.ladder:
                 # IPOPT stopped at its looser tolerance: polish once from that point (its
                 # multipliers, a small barrier); the polished plan replaces it only if it is
@@ -563,7 +585,8 @@ class Planner:
             if over_budget and not done and opts.refinement.enabled and rounds < opts.refinement.max_rounds:
                 ledger.notes.append(f"{name}: mesh refinement stopped after round {rounds}: the plan's budget of "
                                     f"{opts.iteration_budget} IPOPT iterations is spent")
-            if not opts.refinement.enabled or done or rounds >= opts.refinement.max_rounds or over_budget:
+            if not opts.refinement.enabled or done or fit_stop or rounds >= opts.refinement.max_rounds \
+                    or over_budget:
                 if not done and best[1] is not res:
                     # a refinement round can land on another switching structure and do worse:
                     # keep the most accurate round
@@ -572,7 +595,10 @@ class Planner:
             split: set[int] = set()
             if not (rep.accurate and local_ok):
                 try:
-                    local = rep.local_error if ver.unstable else ver.local_errors(ocp_v, raw)[0]
+                    if fit_ver is not None:  # the discretisation error, in the model solved
+                        local = fit_ver.local_errors(ocp, raw)[0]
+                    else:
+                        local = rep.local_error if ver.unstable else ver.local_errors(ocp_v, raw)[0]
                 except RuntimeError:  # the integrator could not follow the controls: refine everywhere
                     local = np.ones(len(mesh) - 1)
                 worst = float(np.max(local))
@@ -653,6 +679,9 @@ class _Ledger:
     refinement_failed: bool = False
     """A solve converged to a plan failing its accuracy check and the refined mesh's solve did not converge."""
     finer_tried: bool = False
+    fit_limited: bool = False
+    """A plan solved in a local current fit was accurate in the fit and missed only in the real
+    field: a finer mesh cannot help (the survey re-solves it in the real field)."""
     fallback: tuple[PlanResult, int, int] | None = None
     """A verified coarse-mesh plan of the mission (result, its attempt's index, the plan's mesh
     intervals), returned only if no rung converges on the plan's mesh."""
