@@ -33,6 +33,7 @@ CASES: tuple[tuple[str, str], ...] = (
     ("10 peers: the same mUV problem in rockit", "benchmarks.bench_peers"),
     ("10 NLP build and solve cost", "benchmarks.bench_build"),
     ("10 the same statuses on a loaded and an idle machine", "benchmarks.bench_load"),
+    ("10 surveys: the library survey, 128 legs, randomized surveys", "benchmarks.bench_surveys"),
     ("12 API throughput and latency at 30 clients", "benchmarks.bench_api"),
     ("14 batch on Dask: scaling, overhead, cache", "benchmarks.bench_batch"),
     ("15 savings against today's planners in strong currents", "benchmarks.bench_savings"),

@@ -1277,8 +1277,10 @@ def _controls_clear(ocp: OCP, raw: CollocationSolution, margin: float) -> bool:
     """True when every collocation control of ``raw`` keeps ``margin`` of its range from its bounds."""
     _, _, u_lb, u_ub = ocp.bounds()
     span = u_ub - u_lb
-    lo = np.where(np.isfinite(span), u_lb + margin * span, -np.inf)
-    hi = np.where(np.isfinite(span), u_ub - margin * span, np.inf)
+    finite = np.isfinite(span)
+    margin_u = margin * np.where(finite, span, 0.0)  # an unbounded control keeps no margin (and no inf - inf)
+    lo = np.where(finite, u_lb + margin_u, -np.inf)
+    hi = np.where(finite, u_ub - margin_u, np.inf)
     u = raw.uc.reshape(-1, raw.uc.shape[-1])
     return bool(np.all(u >= lo) and np.all(u <= hi))
 
