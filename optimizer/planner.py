@@ -145,10 +145,12 @@ class Planner:
         return obj, False
 
     def steady_table(self, ocp: OCP) -> tuple[np.ndarray, np.ndarray] | None:
-        """Steady states and controls over speeds up to the top speed (cached per model)."""
+        """Steady states and controls over speeds up to the top speed (cached per model and
+        control bounds: the top speed, and so the table, depends on the bounds)."""
         if ocp.model.surge_index is None:
             return None
-        key = ("steady", model_key(ocp.model))
+        _, _, u_lb, u_ub = ocp.bounds()
+        key = ("steady", model_key(ocp.model), tuple(u_lb), tuple(u_ub))
         if key not in self._vmax:
             vmax = self.top_speed(ocp)
             top = 0.999 * vmax if vmax else 1.0
