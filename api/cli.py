@@ -172,10 +172,11 @@ def _finish(doc: dict[str, Any], result: Any, out: Path | None, as_json: bool, c
 
 
 def _solver_line(st: dict[str, Any], method: str) -> str:
-    """How the plan was found, in the method's own terms (IPOPT iterations only for IPOPT methods)."""
+    """How the plan was found, in the method's own terms (the NLP solver's iterations for NLP methods)."""
     its = st.get("iterations")
     if method in ("collocation", "shooting"):
-        what = f"{its} IPOPT iterations in all (every attempt and refinement round)"
+        solver = "FATROP" if (st.get("extra") or {}).get("solver") == "fatrop" else "IPOPT"
+        what = f"{its} {solver} iterations in all (every attempt and refinement round)"
     elif method == "sweep":
         what = f"{its} sweep iterations"
     else:
@@ -285,6 +286,8 @@ def plan(
     out: Annotated[Path | None, typer.Option(help="directory for plan.json, trajectory.csv, track.geojson, plan.png")]
     = None,
     method: Annotated[str | None, typer.Option(help="collocation, shooting, sweep or bvp")] = None,
+    solver: Annotated[str | None, typer.Option(help="the collocation NLP's solver: ipopt (default) or fatrop "
+                                                    "(overrides the mission's planner.solver)")] = None,
     objective: Annotated[str | None, typer.Option(help="effort, energy or time (overrides the mission)")] = None,
     problem: Annotated[str | None, typer.Option(help="a reference problem instead of a mission: source-muv, "
                                                      "source-muv-penalty")] = None,
@@ -299,7 +302,7 @@ def plan(
         if mission is not None:
             raise ModelInputError("problem", problem, "give a mission file or --problem, not both")
         req = PlanRequest(problem=problem, method=method or "collocation", objective=objective,
-                          current=parse_current(current))
+                          current=parse_current(current), solver=solver or "ipopt")
         result, ocp = run_plan(req)
         doc = plan_document(result, ocp, problem=req.problem, method=req.method)
         _finish(doc, result, out, as_json, ocp.current)
@@ -312,7 +315,7 @@ def plan(
     ddir = data_dir or path.parent
     outcome = plan_mission(load_mission_file(path), data_dir=ddir, mission_dir=path.parent, method=method,
                            objective=objective, progress=None if as_json else _progress(),
-                           limits=_limits(no_limits))
+                           limits=_limits(no_limits), solver=solver)
     _finish(outcome.document, outcome.result, out, as_json, outcome.ocp.current)
 
 

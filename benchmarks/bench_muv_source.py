@@ -1,4 +1,4 @@
-"""Case 1: the source's mUV problem by collocation, shooting, BVP and the sweep, side by side.
+"""Case 1: the source's mUV problem by collocation (IPOPT and FATROP), shooting, BVP and the sweep.
 
 Reports median solve times, iterations, objectives, accuracy, the re-plan latency with the
 built NLP reused, and the speed ratio against the sweep: time for the sweep (from the
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from benchmarks.common import fix_threads, peak_memory_mb, print_records, record, timed, write_results
 
@@ -19,6 +20,7 @@ THREADS = fix_threads()
 from optimizer.baselines.sweep import solve_sweep  # noqa: E402
 from optimizer.planner import Planner, PlanOptions  # noqa: E402
 from optimizer.reference_problems import source_muv_problem  # noqa: E402
+from optimizer.transcription.collocation import CollocationSettings  # noqa: E402
 
 SOURCE_SWEEP_HOURS = 18.0  # docs/models.md §1.4
 
@@ -52,6 +54,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
                        pmp_stationarity=r.certificate.stationarity_residual,
                        pmp_costate=r.certificate.costate_residual,
                        hamiltonian_variation=r.certificate.hamiltonian_variation))
+    recs.extend(_fatrop_side_by_side(hard, planner, args.repeats))
     times_cold, _ = timed(cold, max(3, args.repeats // 3))
     mem, _ = peak_memory_mb(cold)
     recs.append(record("muv_source_hard", "collocation (build + solve)", times_cold, peak_python_heap_MB=mem))
@@ -88,6 +91,34 @@ def main(argv: list[str] | None = None) -> list[dict]:
     path = write_results("muv_source", recs)
     print(f"threads {THREADS}; wrote {path}")
     return recs
+
+
+def _fatrop_side_by_side(ocp: object, ipopt_planner: Planner, repeats: int) -> list[dict]:
+    """The same plan with IPOPT and with FATROP (docs/performance.md §20), built NLPs reused, cold
+    guess, calls alternated so both see the same machine; medians and their ratios."""
+    fat_opts = PlanOptions(collocation=CollocationSettings(solver="fatrop"))
+    fat = Planner()
+    build_fat = fat.plan(ocp, fat_opts).stats.build_time_s
+    ipopt_planner.plan(ocp)
+    t_ip, t_fa, s_ip, s_fa = [], [], [], []
+    r_ip = r_fa = None
+    for _ in range(max(3, repeats)):
+        t = time.perf_counter()
+        r_ip = ipopt_planner.plan(ocp)
+        t_ip.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        r_fa = fat.plan(ocp, fat_opts)
+        t_fa.append(time.perf_counter() - t)
+        s_ip.append(r_ip.stats.solve_time_s)
+        s_fa.append(r_fa.stats.solve_time_s)
+    return [record("muv_source_hard", "collocation, IPOPT (side by side with FATROP)", t_ip,
+                   solve_time_median_s=_median(s_ip), iterations=r_ip.stats.iterations, objective=r_ip.objective),
+            record("muv_source_hard", "collocation, FATROP on the stage-ordered NLP", t_fa,
+                   solve_time_median_s=_median(s_fa), iterations=r_fa.stats.iterations, objective=r_fa.objective,
+                   status=r_fa.status, build_time_s=build_fat,
+                   rel_diff_vs_ipopt=abs(r_fa.objective / r_ip.objective - 1),
+                   solve_ratio_ipopt_over_fatrop=_median(s_ip) / _median(s_fa),
+                   plan_ratio_ipopt_over_fatrop=_median(t_ip) / _median(t_fa))]
 
 
 def _median(v: list[float]) -> float:

@@ -331,8 +331,8 @@ def plan_options(mission: Mission) -> Any:
     if p is None:
         return PlanOptions()
     kwargs: dict[str, Any] = {"method": p.method}
-    if p.intervals is not None:
-        kwargs["collocation"] = CollocationSettings(intervals=p.intervals)
+    if p.intervals is not None or p.solver != "ipopt":
+        kwargs["collocation"] = CollocationSettings(intervals=p.intervals or 60, solver=p.solver)
         kwargs["shooting_intervals"] = p.intervals
     if p.tolerance_m is not None:
         kwargs["refinement"] = RefinementSettings(goal_tolerance_m=p.tolerance_m)

@@ -46,6 +46,15 @@ IPOPT_STATUS: dict[str, Status] = {
     "Search_Direction_Becomes_Too_Small": "acceptable",
 }
 
+FATROP_STATUS: dict[str, Status] = {
+    "Fatrop_Solve_Succeeded": "optimal",
+    "Fatrop_Maximum_Iterations_Exceeded": "iteration_limit",
+    "Fatrop_Exception": "error",
+}
+"""FATROP's return flags as optimizer/transcription/fatrop_stage.py names them."""
+
+SOLVER_STATUS: dict[str, Status] = {**IPOPT_STATUS, **FATROP_STATUS}
+
 SUCCESS: frozenset[str] = frozenset({"optimal", "acceptable"})
 
 

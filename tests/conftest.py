@@ -136,7 +136,8 @@ class FakeService:
             raise TimeoutError("the test never released the gated fake solve")
 
     def plan_mission(self, data: dict[str, Any], *, planner: Any, data_dir: Path, method: str | None = None,
-                     objective: str | None = None, progress: Callable[[int, float], None] | None = None) -> Any:
+                     objective: str | None = None, progress: Callable[[int, float], None] | None = None,
+                     solver: str | None = None) -> Any:
         if progress is not None:
             progress(1, 99.0)
         self._wait_gate()

@@ -284,6 +284,8 @@ async def create_plan(
                       Query(description="collocation (default), shooting, sweep or bvp")] = None,
     objective: Annotated[Literal["effort", "energy", "time"] | None,
                          Query(description="override the mission's objective: effort, energy, time")] = None,
+    solver: Annotated[Literal["ipopt", "fatrop"] | None,
+                      Query(description="override the mission's planner.solver: ipopt (default) or fatrop")] = None,
     wait_s: WaitS = None,
 ) -> Response:
     """Validate and plan a mission. Answers 201 with the plan if it is ready within the sync wait, else 202
@@ -294,10 +296,10 @@ async def create_plan(
     mission_text = _dump_mission(mission)
     await _validate(ctx, mission)
     job = Job(id=_new_id(), mission=mission_text, parent_id=None,
-              request=json.dumps({"method": method, "objective": objective}))
+              request=json.dumps({"method": method, "objective": objective, "solver": solver}))
 
     task = SolveTask("plan", job.id, {"mission": mission, "data_dir": str(ctx.settings.data_dir), "method": method,
-                                      "objective": objective})
+                                      "objective": objective, "solver": solver})
     _submit(ctx, job, task)
     return await _finish_or_accept(ctx, job, _wait_s(ctx, wait_s), t0)
 

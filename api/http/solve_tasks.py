@@ -63,8 +63,10 @@ def run_task(service: Any, task: SolveTask, planner: Any, progress: Callable[[in
     Input errors propagate as the service raises them (ModelInputError / ValidationError)."""
     kw = task.kwargs
     if task.kind == "plan":
+        extra = {"solver": kw["solver"]} if kw.get("solver") is not None else {}  # only when asked for
         outcome = service.plan_mission(kw["mission"], planner=planner, data_dir=kw["data_dir"],
-                                       method=kw.get("method"), objective=kw.get("objective"), progress=progress)
+                                       method=kw.get("method"), objective=kw.get("objective"), progress=progress,
+                                       **extra)
         outcomes.put(task.plan_id, outcome)
         return outcome
     if task.kind == "replan":

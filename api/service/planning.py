@@ -22,7 +22,7 @@ from missions.datafiles import resolve_data_path
 from missions.document import Mission
 from missions.loader import mission_to_dict, parse_mission
 from missions.parts import depth_report
-from missions.schema import GriddedCurrentSpec, SizeLimits, check_limits
+from missions.schema import GriddedCurrentSpec, PlannerSpec, SizeLimits, check_limits
 from models.currents import field_from_spec
 from models.errors import ModelInputError
 from optimizer.control.replanning import remaining_problem
@@ -30,7 +30,7 @@ from optimizer.planner import METHODS, Planner, PlanOptions
 from optimizer.problem import OCP, Objective
 from optimizer.reference_problems import source_muv_problem
 from optimizer.result import PlanResult
-from optimizer.transcription.collocation import CollocationSettings
+from optimizer.transcription.collocation import SOLVERS, CollocationSettings
 
 OBJECTIVES = {"effort": Objective.effort(1.0), "energy": Objective.energy(), "time": Objective.time()}
 
@@ -72,7 +72,10 @@ def _options(mission: Any, method: str | None, progress: Callable[[int, float], 
     if m not in METHODS:
         raise ModelInputError("method", m, f"must be one of {', '.join(METHODS)}")
     intervals = getattr(planner_cfg, "intervals", None) if planner_cfg else None
-    cs = CollocationSettings(intervals=intervals or 60,
+    solver = getattr(planner_cfg, "solver", "ipopt") if planner_cfg else "ipopt"
+    if solver != "ipopt" and m != "collocation":
+        raise ModelInputError("planner.solver", solver, f"applies to method 'collocation' only, not '{m}'")
+    cs = CollocationSettings(intervals=intervals or 60, solver=solver,
                              iteration_callback=_ProgressAdapter(progress) if progress else None)
     opts = PlanOptions(method=m, collocation=cs)  # type: ignore[arg-type]
     tol = getattr(planner_cfg, "tolerance_m", None) if planner_cfg else None
@@ -84,13 +87,15 @@ def _options(mission: Any, method: str | None, progress: Callable[[int, float], 
 def plan_mission(
     data: Any, *, planner: Planner | None = None, data_dir: Path | str | None = None,
     mission_dir: Path | str | None = None, method: str | None = None, objective: str | None = None,
-    progress: Callable[[int, float], None] | None = None, limits: Any = None,
+    progress: Callable[[int, float], None] | None = None, limits: Any = None, solver: str | None = None,
 ) -> PlanOutcome:
     """Plan a mission. Invalid input raises (exit 2 / HTTP 422); an infeasible or
-    unconverged plan is an outcome whose document says so (exit 3 / a plan with a status)."""
+    unconverged plan is an outcome whose document says so (exit 3 / a plan with a status).
+    ``solver`` overrides the mission's planner.solver and is written into the plan's mission, so
+    a re-plan uses the same solver."""
 
     t_start = time.perf_counter()
-    mission = validate_mission(data, limits)
+    mission = with_solver(validate_mission(data, limits), solver)
     ddir = Path(data_dir) if data_dir is not None else Path.cwd()
     built = build_ocp(mission, data_dir=ddir, mission_dir=Path(mission_dir) if mission_dir else None)
     ocp = built.ocp
@@ -106,6 +111,16 @@ def plan_mission(
     doc = _document(result, ocp, mission, built, opts.method, mission_to_dict(mission))
     doc["latency_s"] = time.perf_counter() - t_start
     return PlanOutcome(doc, result, ocp, mission, built)
+
+
+def with_solver(mission: Mission, solver: str | None) -> Mission:
+    """The mission with its planner.solver set to ``solver`` (unchanged for None)."""
+    if solver is None:
+        return mission
+    if solver not in SOLVERS:
+        raise ModelInputError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    spec = mission.planner or PlannerSpec()
+    return mission.model_copy(update={"planner": spec.model_copy(update={"solver": solver})})
 
 
 def _document(result: PlanResult, ocp: OCP, mission: Any, built: Any, method: str, mission_dict: dict) -> dict:
@@ -242,6 +257,7 @@ class PlanRequest:
     objective: str | None = None
     current: dict[str, Any] | None = None
     intervals: int | None = None
+    solver: str = "ipopt"
 
 
 def build_reference_ocp(req: PlanRequest) -> Any:
@@ -262,7 +278,11 @@ def run_plan(req: PlanRequest, planner: Any = None) -> tuple[Any, Any]:
     if req.method not in METHODS:
         raise ModelInputError("method", req.method, f"must be one of {', '.join(METHODS)}")
     ocp = build_reference_ocp(req)
-    cs = CollocationSettings(intervals=req.intervals) if req.intervals else CollocationSettings()
+    if req.solver not in SOLVERS:
+        raise ModelInputError("solver", req.solver, f"must be one of {', '.join(SOLVERS)}")
+    if req.solver != "ipopt" and req.method != "collocation":
+        raise ModelInputError("solver", req.solver, f"applies to method 'collocation' only, not '{req.method}'")
+    cs = CollocationSettings(intervals=req.intervals or 60, solver=req.solver)
     if req.intervals is not None and not 4 <= req.intervals <= 2000:
         raise ModelInputError("intervals", req.intervals, "must be between 4 and 2000")
     opts = PlanOptions(method=req.method, collocation=cs)  # type: ignore[arg-type]

@@ -31,9 +31,11 @@ from models.errors import ModelInputError
 from models.trajectory import Trajectory
 from optimizer.guess import Guess, guess_phase_durations, phase_duration_guesses
 from optimizer.problem import OCP, KeepOutCircle, KeepOutPolygon, depth_index, halfplanes
-from optimizer.result import IPOPT_STATUS, PlanResult, SolverStats
+from optimizer.result import SOLVER_STATUS, PlanResult, SolverStats
+from optimizer.transcription.fatrop_stage import StageOrderedFatrop
 
 Scheme = Literal["radau", "legendre"]
+SOLVERS: tuple[str, ...] = ("ipopt", "fatrop")
 TURN_SPEED_FLOOR_M_S = 0.02
 LAND_SPLINE_PAD = 0.05
 """Extra land clearance, in pixels of the obstacle raster, for the spline's excess over the
@@ -63,6 +65,14 @@ class CollocationSettings:
     """IPOPT wall-clock limit per solve (s). Unlimited by default, so a result never depends on
     the machine's load; a service's per-plan budget is PlanOptions.wall_time_budget_s."""
     print_level: int = 0
+    solver: str = "ipopt"
+    """The NLP solver: 'ipopt' (sparse LDL' by MUMPS) or 'fatrop' (a Riccati recursion over the
+    mesh intervals on the stage-ordered NLP, optimizer/transcription/fatrop_stage.py). Both are
+    interior-point methods with the same tolerance and iteration limit; IPOPT's options below
+    (linear solver, barrier strategy, adaptive retry, warm-start duals) apply to IPOPT only."""
+    fatrop_mu_init: float = 1e-2
+    """FATROP's initial barrier parameter (measured on the mUV transit: 35 iterations at 0.1, 26 at
+    1e-2; docs/performance.md §20)."""
     linear_solver: str = "mumps"
     ipopt_extra: tuple[tuple[str, Any], ...] = ()
     """Further IPOPT options as (name, value) pairs."""
@@ -153,7 +163,7 @@ def structure_key(ocp: OCP, settings: CollocationSettings, mesh: tuple[float, ..
         c.land.key() if c.land is not None else None,
         c.altitude.key() if c.altitude is not None else None,
         s.polygon_smoothing_m, s.tol, s.acceptable_tol, s.max_iter, s.max_wall_time_s, s.print_level,
-        s.linear_solver, s.mu_strategy, s.mu_init, s.warm_mu_init, s.ipopt_extra,
+        s.linear_solver, s.mu_strategy, s.mu_init, s.warm_mu_init, s.ipopt_extra, s.solver, s.fatrop_mu_init,
     )
 
 
@@ -261,6 +271,11 @@ class BuiltCollocation:
         self._J_fn = ca.Function("J", [wv, P], [J])
         nlp = {"x": wv, "p": P, "f": J / P[slices["J_scale"]], "g": ca.vertcat(g_int, g_out)}
         self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
+        if settings.solver == "fatrop":
+            self._fatrop = StageOrderedFatrop(self, loc, outer, {
+                "tol": settings.tol, "max_iter": settings.max_iter, "mu_init": settings.fatrop_mu_init})
+            self._finish_build(ocp, c, nlp, t_build, None)
+            return
         derivs = self._derivative_functions(loc, outer, wv, P, args, (X0_s, XK_s, T), ng_k)
         self._finish_build(ocp, c, nlp, t_build, derivs)
 
@@ -437,6 +452,10 @@ class BuiltCollocation:
             raise ModelInputError("collocation.degree", self.d, "must be between 1 and 9")
         if settings.scheme not in ("radau", "legendre"):
             raise ModelInputError("collocation.scheme", settings.scheme, "must be 'radau' or 'legendre'")
+        if settings.solver not in SOLVERS:
+            raise ModelInputError("planner.solver", settings.solver, f"must be one of {', '.join(SOLVERS)}")
+        if settings.solver == "fatrop" and not ca.has_nlpsol("fatrop"):
+            raise ModelInputError("planner.solver", settings.solver, "this CasADi build has no FATROP plugin")
         self.h = np.diff(np.asarray(mesh))
         # Phases: the mesh runs over [0, n_phases]; phase p covers [p, p + 1] and has its own
         # duration T_p, so waypoint passage times are free (single phase: the classic form).
@@ -570,7 +589,7 @@ class BuiltCollocation:
         }
 
     def _finish_build(self, ocp: OCP, c: dict[str, Any], nlp: dict[str, Any], t_build: float,
-                      derivs: dict[str, ca.Function]) -> None:
+                      derivs: dict[str, ca.Function] | None) -> None:
         settings, L = self.settings, self.layout
         opts: dict[str, Any] = {
             "ipopt.tol": settings.tol,
@@ -585,14 +604,16 @@ class BuiltCollocation:
             "ipopt.mu_init": settings.mu_init,
             "print_time": False,
             "error_on_fail": False,
-            **derivs,
+            **(derivs or {}),
         }
         # Always install the progress callback; its target is set per solve (set_progress), so
         # a display does not change the problem's structure or force a rebuild.
         self._callback = _Progress("progress", L.n_w, L.n_g, L.n_p, settings.iteration_callback)
         opts["iteration_callback"] = self._callback
         self._nlp, self._opts = nlp, opts
-        self.solver = ca.nlpsol("collocation", "ipopt", nlp, opts)
+        # FATROP: the stage-ordered solver (built in __init__); IPOPT: the mapped NLP with its
+        # assembled derivatives
+        self.solver = self._fatrop if derivs is None else ca.nlpsol("collocation", "ipopt", nlp, opts)
         self._warm_solver: Any = None
         self._adaptive_solver: Any = None
         self.lbg, self.ubg = np.array(self._lbg), np.array(self._ubg)
@@ -1171,7 +1192,8 @@ def solve_collocation(
     args: dict[str, Any] = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
     solver = built.solver
     released = False
-    if warm is not None and warm.lam_g.size == len(lbg) and warm.lam_x.size == len(lbx):
+    if warm is not None and built.settings.solver == "ipopt" and warm.lam_g.size == len(lbg) \
+            and warm.lam_x.size == len(lbx):
         # a warm start from a neighbouring optimum: its multipliers too, a small barrier, and
         # the control bounds dropped when the previous controls kept 2 % of the range clear of them
         solver = built.warm_solver
@@ -1205,14 +1227,14 @@ def solve_collocation(
         st2 = dict(built.adaptive_solver.stats())
         retry = {"monotone_iterations": first, "adaptive_iterations": int(st2.get("iter_count", 0)),
                  "adaptive_status": str(st2.get("return_status", ""))}
-        if IPOPT_STATUS.get(retry["adaptive_status"]) in ("optimal", "acceptable"):
+        if SOLVER_STATUS.get(retry["adaptive_status"]) in ("optimal", "acceptable"):
             sol, st = sol2, st2
         else:
             st = dict(st)
         st["iter_count"] = first + retry["adaptive_iterations"]
     solve_time = time.perf_counter() - t_solve
     built.solves += 1
-    status = IPOPT_STATUS.get(st.get("return_status", ""), "error")
+    status = SOLVER_STATUS.get(st.get("return_status", ""), "error")
     w = unwrap_angle_controls(m, built.layout, np.asarray(sol["x"]).ravel(), u_scale)
     xs, xc, uc, T = built.unpack(w, ocp, x_scale, u_scale)
     raw = CollocationSolution(
@@ -1228,6 +1250,7 @@ def solve_collocation(
         n_variables=built.layout.n_w, n_constraints=built.layout.n_g,
         solver_status=str(st.get("return_status", "")), reused_problem=reused,
         extra={"intervals": built.K, "degree": built.d, "t_wall_total_s": st.get("t_wall_total"),
+               "solver": built.settings.solver,
                "warm_start": warm_started, "control_bounds_released": released},
     )
     if retry is not None:
@@ -1319,7 +1342,8 @@ def constraint_violations(built: BuiltCollocation, g: np.ndarray, lbg: np.ndarra
 
 def _message(status: str, st: dict[str, Any]) -> str:
     from optimizer.result import STATUS_MESSAGES
-    return f"{STATUS_MESSAGES.get(status, status)} (IPOPT: {st.get('return_status', '?')}, " \
+    solver = "FATROP" if str(st.get("return_status", "")).startswith("Fatrop") else "IPOPT"
+    return f"{STATUS_MESSAGES.get(status, status)} ({solver}: {st.get('return_status', '?')}, " \
            f"{st.get('iter_count', 0)} iterations)"
 
 
