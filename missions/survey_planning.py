@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -671,7 +672,9 @@ def _worker_count(ss: SurveySettings, n: int, n_chains: int) -> int:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(ctx: _Context) -> None:
+def _init_worker(ctx_path: str) -> None:
+    with open(ctx_path, "rb") as fh:
+        ctx = pickle.load(fh)  # written by this survey's own process just before
     _WORKER["ctx"], _WORKER["planner"] = ctx, Planner()
 
 
@@ -686,11 +689,20 @@ def _solve_chains(ctx: _Context, chains: list[list[Transition]], planner: Planne
     if workers <= 1 or len(chains) <= 1:
         return [solve_chain(ctx, c, planner) for c in chains]
     import multiprocessing as mp
+    import tempfile
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
-                             initargs=(for_workers(ctx),)) as pool:
-        return list(pool.map(_work, chains))
+    # The context (with a gridded current, megabytes) goes through a file, not the workers'
+    # start-up arguments: a spawned worker reads those only after importing tidepath, and the
+    # pool starts its workers one after the other, each start blocked until then
+    # (docs/performance.md §21).
+    with tempfile.TemporaryDirectory(prefix="tidepath-survey-") as tmp:
+        ctx_path = os.path.join(tmp, "context.pickle")
+        with open(ctx_path, "wb") as fh:
+            pickle.dump(for_workers(ctx), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
+                                 initargs=(ctx_path,)) as pool:
+            return list(pool.map(_work, chains))
 
 
 def for_workers(ctx: _Context) -> _Context:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +132,33 @@ def test_a_survey_over_its_time_limit_is_not_optimal():
     fixed = result(3000.5)
     _check_duration(SimpleNamespace(timing=Timing(duration_s=3000.0)), fixed, 600.0, 600.5)
     assert fixed.status == "bound_violated"
+
+
+def test_worker_processes_give_the_plan_of_this_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A short survey's transitions solved in two spawned worker processes (the context sent
+    through a file) and in this process: the same statuses, iterations and energy, bit for bit."""
+    import missions.survey_planning as sp
+    from missions.build import build_ocp
+    from missions.loader import parse_mission
+    from missions.survey_planning import SurveySettings, plan_survey
+    from optimizer.planner import Planner
+
+    mission = parse_mission({
+        "schema_version": "1", "name": "survey_4_legs", "vehicle": {"id": "abe"},
+        "current": {"kind": "tidal", "amplitude_m_s": 0.08, "direction_deg": 20.0, "mean_m_s": 0.02},
+        "start": {"x_m": -20.0, "y_m": -20.0, "heading_deg": 90.0},
+        "timing": {"mode": "deadline", "deadline_s": 20000.0},
+        "geometry": {"type": "survey", "polygon_m": [[0.0, 0.0], [200.0, 0.0], [200.0, 150.0], [0.0, 150.0]],
+                     "line_spacing_m": 50.0, "orientation_deg": 90.0, "turn_radius_m": 25.0,
+                     "survey_speed_m_s": 0.5, "depth_m": 100.0},
+    })
+    built = build_ocp(mission, data_dir=Path("."))
+    # under pytest-xdist the main module has no file, where the planner keeps a survey in its own
+    # process; spawned workers need none (they import what the context's pickle names)
+    monkeypatch.setattr(sp, "_worker_count", lambda ss, n, n_chains: min(ss.workers, n_chains))
+    runs = {w: plan_survey(built, Planner(), settings=SurveySettings(workers=w)) for w in (1, 2)}
+    one, two = runs[1], runs[2]
+    assert two.stats.extra["workers"] == 2 and one.stats.extra["workers"] == 1
+    assert one.status == two.status == "optimal"
+    assert one.stats.extra["transition_iterations"] == two.stats.extra["transition_iterations"]
+    assert one.trajectory.total_energy_J == two.trajectory.total_energy_J
