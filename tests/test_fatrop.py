@@ -8,6 +8,7 @@ a status; and the choice works through the mission file, the CLI and the HTTP AP
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 from typing import Any
 
@@ -124,3 +125,17 @@ def test_http_solver_query(make_client: Any, transit_plans: dict[str, Any]) -> N
     assert plan["objective"] == pytest.approx(transit_plans["ipopt"].objective, rel=1e-8)
     bad = c.post("/v1/plans?solver=bogus", json=source_transit_mission())
     assert bad.status_code == 422 and "solver" in bad.text
+
+
+def test_a_replan_keeps_the_plans_solver() -> None:
+    """The override is written into the plan's mission, so a re-plan from the stored document
+    (after a restart) is solved by FATROP too, and still lands on the goal."""
+    from api.service.planning import plan_mission, replan
+
+    first = plan_mission(source_transit_mission(), solver="fatrop")
+    assert first.document["mission"]["planner"]["solver"] == "fatrop"
+    again = replan(first.document, state={}, time_s=100.0)
+    doc = again.document
+    assert doc["status"] == "optimal" and doc["stats"]["extra"]["solver"] == "fatrop"
+    x, y = doc["trajectory"]["states"]["x"][-1], doc["trajectory"]["states"]["y"][-1]
+    assert math.hypot(x - 60.0, y - 30.0) < 1e-6
