@@ -137,5 +137,5 @@ def test_a_replan_keeps_the_plans_solver() -> None:
     again = replan(first.document, state={}, time_s=100.0)
     doc = again.document
     assert doc["status"] == "optimal" and doc["stats"]["extra"]["solver"] == "fatrop"
-    x, y = doc["trajectory"]["states"]["x"][-1], doc["trajectory"]["states"]["y"][-1]
+    x, y = doc["trajectory"]["states"]["x_m"][-1], doc["trajectory"]["states"]["y_m"][-1]
     assert math.hypot(x - 60.0, y - 30.0) < 1e-6
