@@ -139,3 +139,15 @@ def test_a_replan_keeps_the_plans_solver() -> None:
     assert doc["status"] == "optimal" and doc["stats"]["extra"]["solver"] == "fatrop"
     x, y = doc["trajectory"]["states"]["x_m"][-1], doc["trajectory"]["states"]["y_m"][-1]
     assert math.hypot(x - 60.0, y - 30.0) < 1e-6
+
+
+def test_batch_settings_take_a_solver_and_keep_the_old_task_keys() -> None:
+    from api.service.batch_spec import PlanSettings, parse_settings
+    from models.errors import ModelInputError
+
+    assert parse_settings({"solver": "fatrop"}) == PlanSettings(solver="fatrop")
+    # a spec without a solver hashes as before the setting existed (stored results stay found)
+    assert parse_settings({"method": "collocation"}).as_dict() == {"method": "collocation", "objective": None}
+    with pytest.raises(ModelInputError) as e:
+        parse_settings({"solver": "snopt"})
+    assert e.value.field == "settings.solver"

@@ -122,7 +122,8 @@ def solve_plan_task(task: PlanTask) -> dict[str, Any]:
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         outcome = plan_mission(task.mission, planner=planner, data_dir=task.data_dir, mission_dir=task.mission_dir,
-                               method=task.settings.method, objective=task.settings.objective)
+                               method=task.settings.method, objective=task.settings.objective,
+                               solver=task.settings.solver)
     except ModelInputError as exc:
         return {"key": task.key, "ok": False, "error": f"{task.label}: {exc}"}
     doc = outcome.document

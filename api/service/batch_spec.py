@@ -44,6 +44,7 @@ from missions.loader import load_mission, mission_to_dict
 from missions.schema import GriddedCurrentSpec
 from models.errors import ModelInputError
 from optimizer.planner import METHODS
+from optimizer.transcription.collocation import SOLVERS
 
 TASK_SCHEMA = "tidepath.batch-task/1"
 MAX_TASKS = 10_000
@@ -57,9 +58,13 @@ class PlanSettings:
 
     method: str | None = None
     objective: str | None = None
+    solver: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        return {"method": self.method, "objective": self.objective}
+        d: dict[str, Any] = {"method": self.method, "objective": self.objective}
+        if self.solver is not None:  # only when set, so the tasks' content hashes of before stay
+            d["solver"] = self.solver
+        return d
 
 
 @dataclass(frozen=True)
@@ -83,16 +88,19 @@ def parse_settings(raw: Any, where: str = "settings") -> PlanSettings:
     if raw is None:
         return PlanSettings()
     if not isinstance(raw, dict):
-        raise ModelInputError(where, raw, "must be a mapping with method and/or objective")
-    unknown = sorted(set(raw) - {"method", "objective"})
+        raise ModelInputError(where, raw, "must be a mapping with method, objective and/or solver")
+    unknown = sorted(set(raw) - {"method", "objective", "solver"})
     if unknown:
-        raise ModelInputError(f"{where}.{unknown[0]}", raw[unknown[0]], "is not a setting; known: method, objective")
-    method, objective = raw.get("method"), raw.get("objective")
+        raise ModelInputError(f"{where}.{unknown[0]}", raw[unknown[0]],
+                              "is not a setting; known: method, objective, solver")
+    method, objective, solver = raw.get("method"), raw.get("objective"), raw.get("solver")
+    if solver is not None and solver not in SOLVERS:
+        raise ModelInputError(f"{where}.solver", solver, f"must be one of {', '.join(SOLVERS)}")
     if method is not None and method not in METHODS:
         raise ModelInputError(f"{where}.method", method, f"must be one of {', '.join(METHODS)}")
     if objective is not None and objective not in OBJECTIVES:
         raise ModelInputError(f"{where}.objective", objective, f"must be one of {', '.join(OBJECTIVES)}")
-    return PlanSettings(method=method, objective=objective)
+    return PlanSettings(method=method, objective=objective, solver=solver)
 
 
 def _file_digest(mission: Any, data_dir: Path, mission_dir: Path | None) -> str | None:
