@@ -1196,6 +1196,7 @@ def solve_collocation(
             and warm.lam_x.size == len(lbx):
         # a warm start from a neighbouring optimum: its multipliers too, a small barrier, and
         # the control bounds dropped when the previous controls kept 2 % of the range clear of them
+        # (IPOPT only: FATROP's interface takes no multipliers, it starts from the guess alone)
         solver = built.warm_solver
         args["lam_g0"] = warm.lam_g / J_scale
         args["lam_x0"] = warm.lam_x / J_scale
