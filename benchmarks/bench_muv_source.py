@@ -95,30 +95,38 @@ def main(argv: list[str] | None = None) -> list[dict]:
 
 def _fatrop_side_by_side(ocp: object, ipopt_planner: Planner, repeats: int) -> list[dict]:
     """The same plan with IPOPT and with FATROP (docs/performance.md §20), built NLPs reused, cold
-    guess, calls alternated so both see the same machine; medians and their ratios."""
-    fat_opts = PlanOptions(collocation=CollocationSettings(solver="fatrop"))
-    fat = Planner()
-    build_fat = fat.plan(ocp, fat_opts).stats.build_time_s
-    ipopt_planner.plan(ocp)
-    t_ip, t_fa, s_ip, s_fa = [], [], [], []
-    r_ip = r_fa = None
-    for _ in range(max(3, repeats)):
-        t = time.perf_counter()
-        r_ip = ipopt_planner.plan(ocp)
-        t_ip.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        r_fa = fat.plan(ocp, fat_opts)
-        t_fa.append(time.perf_counter() - t)
-        s_ip.append(r_ip.stats.solve_time_s)
-        s_fa.append(r_fa.stats.solve_time_s)
-    return [record("muv_source_hard", "collocation, IPOPT (side by side with FATROP)", t_ip,
-                   solve_time_median_s=_median(s_ip), iterations=r_ip.stats.iterations, objective=r_ip.objective),
-            record("muv_source_hard", "collocation, FATROP on the stage-ordered NLP", t_fa,
-                   solve_time_median_s=_median(s_fa), iterations=r_fa.stats.iterations, objective=r_fa.objective,
-                   status=r_fa.status, build_time_s=build_fat,
-                   rel_diff_vs_ipopt=abs(r_fa.objective / r_ip.objective - 1),
-                   solve_ratio_ipopt_over_fatrop=_median(s_ip) / _median(s_fa),
-                   plan_ratio_ipopt_over_fatrop=_median(t_ip) / _median(t_fa))]
+    guess, calls alternated so both see the same machine; medians and their ratios. At the
+    default 60 intervals, and at 40 and 30 (the smaller meshes measured against the speed target)."""
+    recs = []
+    for n in (60, 40, 30):
+        ip_opts = PlanOptions(collocation=CollocationSettings(intervals=n))
+        fat_opts = PlanOptions(collocation=CollocationSettings(intervals=n, solver="fatrop"))
+        ip, fat = (ipopt_planner, Planner()) if n == 60 else (Planner(), Planner())
+        build_fat = fat.plan(ocp, fat_opts).stats.build_time_s
+        ip.plan(ocp, ip_opts)
+        t_ip, t_fa, s_ip, s_fa = [], [], [], []
+        r_ip = r_fa = None
+        for _ in range(max(3, repeats)):
+            t = time.perf_counter()
+            r_ip = ip.plan(ocp, ip_opts)
+            t_ip.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            r_fa = fat.plan(ocp, fat_opts)
+            t_fa.append(time.perf_counter() - t)
+            s_ip.append(r_ip.stats.solve_time_s)
+            s_fa.append(r_fa.stats.solve_time_s)
+        case = "muv_source_hard" if n == 60 else f"muv_source_hard_{n}_intervals"
+        recs += [record(case, "collocation, IPOPT (side by side with FATROP)", t_ip,
+                        solve_time_median_s=_median(s_ip), iterations=r_ip.stats.iterations,
+                        objective=r_ip.objective, goal_error_m=r_ip.accuracy.get("resim_goal_position_error_m")),
+                 record(case, "collocation, FATROP on the stage-ordered NLP", t_fa,
+                        solve_time_median_s=_median(s_fa), iterations=r_fa.stats.iterations, objective=r_fa.objective,
+                        status=r_fa.status, build_time_s=build_fat,
+                        goal_error_m=r_fa.accuracy.get("resim_goal_position_error_m"),
+                        rel_diff_vs_ipopt=abs(r_fa.objective / r_ip.objective - 1),
+                        solve_ratio_ipopt_over_fatrop=_median(s_ip) / _median(s_fa),
+                        plan_ratio_ipopt_over_fatrop=_median(t_ip) / _median(t_fa))]
+    return recs
 
 
 def _median(v: list[float]) -> float:
