@@ -566,3 +566,16 @@ def test_server_sent_events_follow_a_job_to_its_end(make_client: Any) -> None:
     assert first["state"] == "running" and first["progress"] == {"iteration": 1, "value": 99.0, "solve": 1}
     assert json.loads(events[-1].split("data: ", 1)[1]) == {"plan_id": pid, "status": "optimal"}
     assert c.get("/v1/plans/nope/events").status_code == 404
+
+
+def test_compare_runs_on_an_injected_service(make_client: Any, fake_service: FakeService) -> None:
+    """POST /v1/compare on thread lanes reaches the injected service's compare_mission (the adapter
+    forwards it): 200 with that service's table, not a 500."""
+    c = make_client(fake_service)
+    mission = {**copy.deepcopy(SOURCE_TRANSIT), "geometry": {"type": "transit", "goal": {"x_m": 40.0, "y_m": 10.0}}}
+    r = c.post("/v1/compare?quick=true", json=mission)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["schema"] == "tidepath.compare/1" and body["quick"] is True
+    assert body["goal_m"] == [40.0, 10.0]
+    assert [row["energy_J"] for row in body["rows"]] == [100.0, 125.0]

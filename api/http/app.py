@@ -50,7 +50,7 @@ HTTP_CODES = {400: "invalid_body", 404: "not_found", 405: "method_not_allowed", 
 class ServiceAdapter:
     """The planning service the routes call: api.service (default) or any object with the same functions.
 
-    ``validate_mission``, ``plan_mission``, ``replan`` and ``vehicle_catalog`` are taken from the
+    ``validate_mission``, ``plan_mission``, ``replan``, ``compare_mission`` and ``vehicle_catalog`` are taken from the
     target; ``check_data``, ``check_size``, ``new_planner`` and ``normalise`` too when it has them,
     else from api.service (a test's fake service need not carry them).
     """
@@ -98,6 +98,10 @@ class ServiceAdapter:
         if progress is not None and "progress" in inspect.signature(fn).parameters:
             kwargs["progress"] = progress
         return fn(previous, **kwargs)
+
+    def compare_mission(self, data: dict[str, Any], **kwargs: Any) -> Any:
+        """The comparison (tidepath.compare/1) of the energy optimum with today's planners."""
+        return self._fn("compare_mission")(data, **kwargs)
 
     def vehicle_catalog(self) -> list[dict[str, Any]]:
         """The vehicle catalogue."""
