@@ -82,6 +82,12 @@ class DynamicsModel:
     """Straight running is unstable without feedback (sway and yaw grow): any open-loop plan
     drifts off, so a plan's accuracy is judged by its per-interval defects, not by flying
     its controls open-loop from the start (optimizer/verification.py)."""
+    stops_in_finite_time: bool = True
+    """False when no admissible control brakes the surge faster than in proportion to the speed
+    near rest (u' >= -L u for u >= 0, as with a forward-only propeller against drag): a vehicle
+    moving through the water then never returns to rest in finite time (Gronwall: u(t) >=
+    u(t0) exp(-L (t - t0)) > 0), so a plan that ends at rest can only drift at rest throughout.
+    The planner checks that drift before solving (optimizer/diagnosis.py, check_rest_end)."""
     resmooth: Callable[[float], DynamicsModel] | None = field(default=None, repr=False)
     """The same model at another smoothing width (``resmooth(eps)``; None when it has no
     smoothing to widen): the planner's smoothing continuation solves a failed plan on a model

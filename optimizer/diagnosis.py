@@ -122,6 +122,64 @@ def check_reachability(ocp: OCP, v_max: float | None) -> Reachability:
     return Reachability(True, "not excluded by the speed bound", v_max)
 
 
+def check_rest_end(ocp: OCP, tolerance_m: float) -> Reachability:
+    """Can a plan that ends at rest be flown by a vehicle that cannot stop in finite time?
+
+    Only by never moving through the water (``DynamicsModel.stops_in_finite_time``): the vehicle
+    drifts with the current from its start. If the goal is a hard position and that drift ends
+    (for a free duration: comes at any allowed time) more than ``tolerance_m`` from it, no plan
+    exists. A necessary condition, so a pass proves nothing; a failure is a proof."""
+    m = ocp.model
+    if m.stops_in_finite_time or m.surge_index is None or ocp.final.mode != "hard":
+        return Reachability(True, "the vehicle can stop, or the end is not a hard rest", None)
+    surge = m.states[m.surge_index]
+    end = ocp.final.values.get(surge.name)
+    if end is None or float(end) != 0.0:
+        return Reachability(True, "the plan does not end at rest", None)
+    why = (f"the mission ends at rest ({surge.name} = 0), but {m.id} cannot stop in finite time: no control "
+           f"brakes it faster than in proportion to its speed near rest, so once it moves through the water "
+           f"it never comes back to rest; a plan ending at rest may only drift at rest from the start")
+    start_u = ocp.initial.values.get(surge.name)
+    if ocp.initial.mode == "hard" and start_u is not None and float(start_u) > 0.0:
+        return Reachability(False, f"{why}, and it starts at {float(start_u):g} {surge.unit}", None)
+    if m.position_index is None or any(i is None for i in m.position_index):
+        return Reachability(True, "no planar position goal to check the drift against", None)
+    ix, iy = m.position_index
+    if not all(m.states[i].name in ocp.final.values for i in (ix, iy)):  # type: ignore[index]
+        return Reachability(True, "the goal position is free", None)
+    p0 = np.asarray(m.position_of(ocp.start_vector()), float).ravel()
+    p1 = np.asarray(m.position_of(ocp.goal_vector()), float).ravel()
+    cur = ocp.current
+    t0 = float(ocp.t0_s)
+    if ocp.timing.free:
+        t_lo, t_hi = float(ocp.timing.min_s), ocp.timing.max_s
+        if t_hi is None:
+            return Reachability(True, "no latest end to check the drift against", None)
+    else:
+        t_lo = t_hi = float(ocp.timing.duration_s)  # type: ignore[arg-type]
+    if cur is None:
+        miss = float(np.hypot(*(p1 - p0)))
+        where = f"in still water drifting at rest stays at the start, {miss:.3g} m from the goal"
+    elif cur.point_dims != 2:
+        return Reachability(True, "the drift in a depth-varying field is not checked", None)
+    else:
+        from scipy.integrate import solve_ivp
+
+        sol = solve_ivp(lambda t, p: np.asarray(cur.velocity(p, t), float).ravel(), (t0, t0 + float(t_hi)), p0,
+                        rtol=1e-9, atol=1e-9, dense_output=True)
+        if not sol.success:
+            return Reachability(True, "the drift could not be integrated", None)
+        ts = t0 + np.linspace(t_lo, float(t_hi), 1 if t_lo == t_hi else 2001)
+        d = np.hypot(*(sol.sol(ts) - p1[:, None]))
+        miss = float(d.min())
+        where = (f"drifting at rest from the start ends {miss:.3g} m from the goal" if t_lo == t_hi else
+                 f"drifting at rest from the start comes no closer than {miss:.3g} m to the goal between "
+                 f"{t_lo:g} and {float(t_hi):g} s")
+    if miss > tolerance_m:
+        return Reachability(False, f"{why}; {where} (tolerance {tolerance_m:g} m)", None)
+    return Reachability(True, f"drifting at rest reaches the goal ({where})", None)
+
+
 def _sample_points(ocp: OCP, pts: np.ndarray) -> list[np.ndarray]:
     """The points (2, N) to sample the current at; for a field that varies with depth, the same
     points at the start and goal depths and the depth state's finite bounds (rows x, y, depth)."""

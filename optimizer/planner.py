@@ -21,7 +21,7 @@ import numpy as np
 from models.errors import ModelInputError
 from optimizer import mesh as meshes
 from optimizer.certificate import certify
-from optimizer.diagnosis import check_reachability, explain_failure, max_steady_speed
+from optimizer.diagnosis import check_reachability, check_rest_end, explain_failure, max_steady_speed
 from optimizer.guess import Guess, phase_duration_guesses, steady_state_fill, straight_line
 from optimizer.land import polyline_guess, water_path
 from optimizer.problem import OCP, Objective, Timing
@@ -180,6 +180,12 @@ class Planner:
                               trajectory=None, stats=SolverStats(method=opts.method,
                                                                  solve_time_s=time.perf_counter() - t_start),
                               diagnosis=[reach.message])
+        rest = check_rest_end(ocp, opts.refinement.goal_tolerance_m)
+        if not rest.feasible:
+            return PlanResult(status="infeasible", message=f"no feasible plan: {rest.message}", objective=float("nan"),
+                              trajectory=None, stats=SolverStats(method=opts.method,
+                                                                 solve_time_s=time.perf_counter() - t_start),
+                              diagnosis=[rest.message])
         land = water_path(ocp)
         if land is not None and land.path_m is None:
             return PlanResult(status="infeasible", message=f"no feasible plan: {land.message}", objective=float("nan"),

@@ -352,6 +352,9 @@ def explorer100_model(
         surge_index=0,
         params=p,
         resmooth=partial(_resmoothed, p, propeller) if eps > 0 else None,
+        # n >= 0 only: the braking near rest is drag and a windmilling propeller, both at most
+        # O(u) there (thrust < 0 needs J = v_a / (n D) past K_T's zero, so |T| <= C u^2)
+        stops_in_finite_time=False,
         options={
             "smoothing_eps": eps,
             "propeller_option": option,
