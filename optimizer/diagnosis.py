@@ -172,6 +172,14 @@ def check_rest_end(ocp: OCP, tolerance_m: float) -> Reachability:
         ts = t0 + np.linspace(t_lo, float(t_hi), 1 if t_lo == t_hi else 2001)
         d = np.hypot(*(sol.sol(ts) - p1[:, None]))
         miss = float(d.min())
+        if len(ts) > 1:  # the closest pass between two samples, not only at one
+            from scipy.optimize import minimize_scalar
+
+            k = int(np.argmin(d))
+            lo, hi = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
+            best = minimize_scalar(lambda t: float(np.hypot(*(sol.sol(t) - p1))), bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 1e-6 * max(hi - lo, 1e-9)})
+            miss = min(miss, float(best.fun))
         where = (f"drifting at rest from the start ends {miss:.3g} m from the goal" if t_lo == t_hi else
                  f"drifting at rest from the start comes no closer than {miss:.3g} m to the goal between "
                  f"{t_lo:g} and {float(t_hi):g} s")
